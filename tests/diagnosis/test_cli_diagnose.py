@@ -64,7 +64,8 @@ def test_example_cracked_record(app, tmp_path):
 def test_healthy_record_and_tacho_path(app, tmp_path):
     # A simulated healthy rotor (other variations than the calibration set) is not flagged;
     # the same record read through a tachometer channel gives the same verdict.
-    from rotorlab.diagnosis.crack import RunupCase, prepare_signal, simulate_case
+    from rotorlab.diagnosis.crack import prepare_signal
+    from rotorlab.diagnosis.crack_dataset import RunupCase, simulate_case
 
     res, _ = simulate_case(RunupCase(depth_ratio=0.0, support_scale=1.1, clearance=15e-6,
                                      unbalance_phase=1.0))

@@ -111,24 +111,38 @@ def test_detector_false_alarm_rate_on_fresh_healthy():
     # Reference: for i.i.d. healthy rows the quantile threshold gives ~5 % false alarms on
     # new rows (binomial: 2000 rows -> 3-7.5 % with overwhelming probability).
     rng = np.random.default_rng(1)
-    det = CrackDetector(false_alarm_rate=0.05).fit(rng.normal(0, 2, (2000, 4)))
-    fa = det.predict(rng.normal(0, 2, (2000, 4))).mean()
+    det = CrackDetector(false_alarm_rate=0.05).fit(rng.normal(0, 2, (2000, 8)))
+    fa = det.predict(rng.normal(0, 2, (2000, 8))).mean()
     assert 0.03 < fa < 0.075
-    assert det.predict(np.array([[0.0, 0.0, 30.0, 0.0]]))[0] == 1
+    assert det.predict(np.array([[0.0] * 6 + [30.0, 0.0]]))[0] == 1
+    # the first four columns are not among the default features
+    assert det.predict(np.array([[30.0] * 4 + [0.0] * 4]))[0] == 0
+
+
+def test_detector_threshold_rank_gives_the_conformal_false_alarm_rate():
+    # Reference: the split-conformal rank k = ceil((n + 1)(1 - a)) gives a new exchangeable
+    # healthy run a false-alarm probability (n + 1 - k) / (n + 1); n = 39, a = 0.05: 2/40.
+    # Heavy-tailed (Student t, 3 dof) features, 400 calibrations of 39 runs each.
+    rng = np.random.default_rng(5)
+    fa = []
+    for _ in range(400):
+        det = CrackDetector(false_alarm_rate=0.05).fit(rng.standard_t(3, (39, 8)))
+        fa.append(det.predict(rng.standard_t(3, (200, 8))).mean())
+    assert np.mean(fa) == pytest.approx(2 / 40, abs=0.008)
 
 
 def test_detector_errors_and_roundtrip(tmp_path):
     with pytest.raises(ParameterError, match="not fitted"):
-        CrackDetector().predict(np.zeros((1, 4)))
+        CrackDetector().predict(np.zeros((1, 8)))
     with pytest.raises(ParameterError, match="shape"):
         CrackDetector().fit(np.zeros((10, 3)))
     with pytest.raises(ParameterError, match="false_alarm_rate"):
-        CrackDetector(false_alarm_rate=0.7).fit(np.zeros((10, 4)))
+        CrackDetector(false_alarm_rate=0.7).fit(np.zeros((10, 8)))
     rng = np.random.default_rng(2)
-    det = CrackDetector(features=["crit1_over_1x_db", "order2_over_1x_db"]).fit(rng.normal(size=(50, 4)))
+    det = CrackDetector(features=["crit1_over_1x_db", "x2c1_snr_db"]).fit(rng.normal(size=(50, 8)))
     det.save(tmp_path / "d.json", note="x")
     det2, meta = CrackDetector.load(tmp_path / "d.json")
-    X = rng.normal(size=(20, 4))
+    X = rng.normal(size=(20, 8))
     np.testing.assert_array_equal(det.decision_function(X), det2.decision_function(X))
     assert meta == {"note": "x"}
 
@@ -148,10 +162,33 @@ def test_tiny_detection_run():
     # excites the criticals in region II, which a healthy linear rotor cannot do.
     X, y = make_runup_dataset(5, (0.4,), switching=True, ball_bearing=False, random_state=0,
                               workers=1)
-    assert X.shape == (10, 4) and list(y) == [0.0] * 5 + [0.4] * 5
+    assert X.shape == (10, len(FEATURES)) and list(y) == [0.0] * 5 + [0.4] * 5
     det = CrackDetector().fit(X[y == 0])
     assert det.predict(X[y > 0]).all()
     assert np.min(X[y > 0, 1]) > np.max(X[y == 0, 1]) + 10.0
+    # the crossing features: the 2X kick of mode 1 stands far above the noise floor
+    c = FEATURES.index("x2c1_snr_db")
+    assert np.min(X[y > 0, c]) > np.max(X[y == 0, c]) + 10.0
+
+
+def test_crossing_features_noise_floor_and_tone():
+    """Reference: for white noise of variance s^2 every STFT bin (Hann, scipy 'spectrum'
+    scaling) has mean power s^2 sum(w^2)/sum(w)^2, and a slowly chirping tone A cos adds
+    N A^2 / 4 times that over the bins of its band (Parseval), spread over 2 or 3 bins of the
+    +-2 Hz band on a 2 Hz grid (2.5 on average): ratio 1 + N A^2 / (4 s^2 2.5)."""
+    from rotorlab.diagnosis.crack import crossing_features
+
+    fs = 1000.0
+    t = np.arange(0, 60, 1 / fs)
+    sp = 0.6 * t  # slow: the 2X line moves 0.6 Hz within one 0.5 s window
+    reg = runup_regions(t, sp, [30.0, 46.0])
+    phase = 2 * np.pi * np.cumsum(sp) / fs
+    for amp in (0.0, 0.2):
+        ratios = [10 ** (crossing_features(t, sp, np.random.default_rng(s).normal(0, 1, t.size)
+                                           + amp * np.cos(2 * phase), reg)["x2c1_snr_db"] / 10)
+                  for s in range(20)]
+        expected = 1 + 500 * amp**2 / (4 * 2.5)
+        assert np.mean(ratios) == pytest.approx(expected, rel=0.12)
 
 
 def test_runup_case_fields():

@@ -55,3 +55,27 @@ def test_avc_config_validates():
     spec = load_spec(path("avc_chapter5.toml"))
     assert spec.fs_hz == 200.0  # sec. 5.8: 200 Hz sampling
     assert (spec.speed_hz, spec.ramp_to_hz, spec.ramp_start_s, spec.ramp_end_s) == (20.0, 25.0, 20.0, 30.0)
+
+
+def test_ballscrew_config_is_table_6_1():
+    from rotorlab.machining.ballscrew.spec import BallScrewStudySpec
+
+    spec = BallScrewStudySpec.from_toml(path("ballscrew_chapter6.toml"), section="ballscrew")
+    d = spec.drive
+    # Table 6.1 in SI: 16 mm screw, 5 mm lead, 920 mm, 260 / 50 / 50 MN/m, 690 N m/rad, 8e-5 kg m^2
+    assert (d.screw_diameter, d.lead, d.length) == pytest.approx((0.016, 0.005, 0.92))
+    assert (d.k_nut, d.k_bearing_left, d.k_bearing_right) == pytest.approx((260e6, 50e6, 50e6))
+    assert (d.k_coupling, d.motor_inertia) == pytest.approx((690.0, 8e-5))
+    assert spec.spindle_speed_hz == pytest.approx(2150 / 60)  # sec. 6.5: 2150 rpm
+
+
+def test_chatter_config_is_the_chapter_9_case():
+    from rotorlab.machining.chatter_config import ChatterConfig
+
+    cfg = ChatterConfig.from_toml(path("chatter_chapter9.toml"))
+    # sec. 9.4: one flute, a/D 0.237, Kt 5.6e8, Kn 2.1e8 N/m^2, 146 Hz, zeta 0.003, 2.6 kg; 4 mm
+    m = cfg.milling
+    assert (m.n_teeth, m.radial_immersion, m.kt, m.kn) == pytest.approx((1, 0.237, 5.6e8, 2.1e8))
+    assert (m.frequency_hz, m.damping_ratio, m.modal_mass) == pytest.approx((146.0, 0.003, 2.6))
+    assert cfg.cut.depths == pytest.approx([0.004])
+    assert cfg.cut.speeds_rpm == [2075.0, 2125.0, 2225.0]

@@ -17,8 +17,10 @@ CHAPTERS: dict[str, str] = {
     "chapter3": "rotorlab.cases.chapter3:run",
     "chapter4": "rotorlab.cases.chapter4:run",
     "chapter5": "rotorlab.cases.chapter5:run",
+    "chapter6": "rotorlab.cases.chapter6:run",
     "diagnosis": "rotorlab.cases.diagnosis_ch3:run",
     "machining": "rotorlab.cases.machining:run",
+    "chapter9": "rotorlab.cases.chapter9:run",
 }
 
 

@@ -67,6 +67,8 @@ def _regime_rows(rows, report, outdir: Path, quick: bool) -> dict:
     base = {"simulation": {"settle_s": 1.5 if quick else 2.5}}
     ids, ds = chapter4_cases(store_dir=outdir / "store_cases", base=base, workers=2)
     desc = {c[0]: c[1] for c in CHAPTER4_CASES}
+    overrides = {c[0]: c[2] for c in CHAPTER4_CASES}
+    over_of = overrides.__getitem__
     out = {}
     for i, cid in enumerate(ids):
         p = ds.isel(point=i)
@@ -104,9 +106,12 @@ def _regime_rows(rows, report, outdir: Path, quick: bool) -> dict:
             why = ("Whip at the backward contact mode, sqrt((k + ks)/M) = 74.6 Hz; the amplitude "
                    "is limited by rolling (v_rel -> 0: r = Omega R / w_whip) with R = 0.15 m.")
         elif cid.startswith("crack_rub_") and status == "differs":
+            other = _other_reading_label(base, over_of(cid))
             why = ("With the Papadopoulos depth law the 30 % mid-span crack loses only 5 % "
                    "stiffness: the rub dominates and the crack does not change the regime. "
-                   "The thesis's depth -> stiffness law is not given.")
+                   "The thesis's depth -> stiffness law is not given; read as a 30 % stiffness "
+                   f"loss (dk_zeta/k = 0.3) the regime is {other}, so the depth law alone does "
+                   "not explain the difference.")
         rows.append(ValidationRow(f"Fig 4.4-4.6, {desc[cid]}", "regime and spectrum", th, ours,
                                   "same regime label", status, why))
         out[cid] = {"label": lab, "nonsync_hz": ns, "amplitude_m": amp}
@@ -130,6 +135,21 @@ def _regime_rows(rows, report, outdir: Path, quick: bool) -> dict:
                   "30/37/47/61 Hz, rows 3-4 horizontal rotor.", save_to=outdir / "fig4_4.png")
     plt.close(fig)
     return out
+
+
+def _other_reading_label(base: dict, over: dict) -> str:
+    """Regime label of a crack case with the crack read as a stiffness ratio (dk_zeta/k)."""
+    from rotorlab.diagnosis.regimes import ABBREVIATIONS
+    from rotorlab.diagnosis.sweep_points import merge_config, regime_point
+
+    cfg = merge_config(base)
+    for path, v in over.items():
+        tab, key = path.split(".")
+        cfg[tab][key] = v
+    cfg["crack"]["law"] = "stiffness_ratio"
+    r = regime_point(cfg)
+    lab = r.get("label")
+    return ABBREVIATIONS.get(lab, str(lab)) if r.get("status", "ok") == "ok" else "not computed"
 
 
 def _friction_sensitivity(rows, report, outdir: Path) -> dict:

@@ -14,6 +14,7 @@ Runs, on the tuned chapter-3 DMSDM (crack in spring k7, Papadopoulos law, actuat
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -84,7 +85,8 @@ def _regions_part(rows, report):
 def _figures_part(rows, report, outdir: Path, quick: bool):
     import matplotlib.pyplot as plt
 
-    from rotorlab.diagnosis.crack import RunupCase, prepare_signal, region_features, simulate_case
+    from rotorlab.diagnosis.crack import prepare_signal, region_features
+    from rotorlab.diagnosis.crack_dataset import RunupCase, simulate_case
 
     runs = {}
     for key, kw in {"open40": dict(depth_ratio=0.4, controlled=False),
@@ -206,86 +208,142 @@ def _figures_part(rows, report, outdir: Path, quick: bool):
 def _detection_part(rows, report, outdir: Path, quick: bool, n_cal: int, n_test: int):
     import matplotlib.pyplot as plt
 
-    from rotorlab.diagnosis.crack import CrackDetector, make_runup_dataset
+    from rotorlab.diagnosis.crack import CrackDetector
+    from rotorlab.diagnosis.crack_dataset import make_runup_dataset
 
-    depths = (0.05, 0.1, 0.2, 0.3, 0.4)
+    depths = (0.05, 0.075, 0.1, 0.2, 0.3, 0.4)
     snr = (20.0, 40.0)
-    configs = [(True, True, snr), (False, True, snr), (True, False, snr), (False, False, snr),
-               (True, True, (50.0, 60.0))]
+    # (switching, ball bearing, SNR range, calibration runs, test runs per class); the goal's
+    # configuration gets more runs (a 5 % false-alarm threshold from n healthy runs scatters
+    # by about sqrt(0.05 / n) between calibrations: 2 % with 120)
+    configs = [(True, True, snr, 4 * n_cal, 2 * n_test), (False, True, snr, n_cal, n_test),
+               (True, False, snr, n_cal, n_test), (False, False, snr, n_cal, n_test),
+               (True, True, (50.0, 60.0), n_cal, n_test)]
     if quick:
         configs = configs[:1]
     table, out, rocs = [], {}, {}
-    for sw, bb, snr_rng in configs:
+    sens = None
+    for sw, bb, snr_rng, nc, nt in configs:
         tag = (f"{'switching' if sw else 'negative feedback'}, {'ball' if bb else 'linear'} "
                f"bearing, SNR {snr_rng[0]:g}-{snr_rng[1]:g} dB")
-        Xc, _ = make_runup_dataset(n_cal, (), sw, bb, 11, workers=2, snr_range_db=snr_rng)
-        Xt, yt = make_runup_dataset(n_test, depths, sw, bb, 22, workers=2, snr_range_db=snr_rng)
+        main = sw and bb and snr_rng == snr
+        Xc, _ = make_runup_dataset(nc, (), sw, bb, 11, workers=2, snr_range_db=snr_rng)
+        Xt, yt = make_runup_dataset(nt, depths, sw, bb, 22, workers=2, snr_range_db=snr_rng)
         det = CrackDetector(false_alarm_rate=0.05).fit(Xc)
+        det1 = CrackDetector(false_alarm_rate=0.01).fit(Xc)  # a stricter operating point
+        if main and not quick:
+            # The other reading of "a 5 % crack" (the thesis's model, eq 3.28, is parameterised
+            # by dk_zeta / k and gives no depth law), on fresh runs; their healthy runs join the
+            # false-alarm count of this configuration.
+            Xs, ys = make_runup_dataset(nt, (0.05,), True, True, 33, workers=2,
+                                        snr_range_db=snr, crack_law="stiffness_ratio")
+            ps = det.predict(Xs)
+            sens = {"detection_rate_5pct": float(ps[ys > 0].mean()), "n_per_class": nt,
+                    "detection_rate_1pct": float(det1.predict(Xs)[ys > 0].mean()),
+                    "auc": _roc(det.score(Xt)[yt == 0], det.score(Xs)[ys > 0])[2]}
+            Xt, yt = np.vstack([Xt, Xs[ys == 0]]), np.concatenate([yt, ys[ys == 0]])
         pred = det.predict(Xt)
         fa = float(pred[yt == 0].mean())
-        rates = {f"{d:.2f}": float(pred[np.isclose(yt, d)].mean()) for d in depths}
+        n_h, k_h = int((yt == 0).sum()), int(pred[yt == 0].sum())
+        rates = {f"{d:.3f}": float(pred[np.isclose(yt, d)].mean()) for d in depths}
+        pred1 = det1.predict(Xt)
+        k1 = int(pred1[yt == 0].sum())
+        rates1 = {f"{d:.3f}": float(pred1[np.isclose(yt, d)].mean()) for d in depths}
         s = det.score(Xt)
         rocs[tag] = {d: _roc(s[yt == 0], s[np.isclose(yt, d)]) for d in depths}
-        out[tag] = {"false_alarm_rate": fa, "detection_rate": rates,
-                    "auc": {f"{d:.2f}": rocs[tag][d][2] for d in depths}}
-        table.append({"configuration": tag, "false alarms": f"{fa:.0%}",
-                      **{f"{d:.0%}": f"{rates[f'{d:.2f}']:.0%}" for d in depths},
+        lod = next((d for d in depths if rates[f"{d:.3f}"] >= 0.95), None)
+        h_scores = np.sort(s[yt == 0])
+        thr5 = h_scores[min(math.ceil(0.95 * (n_h + 1)), n_h) - 1]
+        at5 = {f"{d:.3f}": float((s[np.isclose(yt, d)] > thr5).mean()) for d in depths}
+        out[tag] = {"false_alarm_rate": fa, "false_alarms": [k_h, n_h],
+                    "false_alarm_ci95": _clopper_pearson(k_h, n_h), "detection_rate": rates,
+                    "strict_1pct": {"false_alarms": [k1, n_h], "detection_rate": rates1},
+                    "detection_at_test_roc_5pct": at5, "n_calibration": nc,
+                    "n_test_per_class": nt, "limit_of_detection_a_over_d": lod,
+                    "auc": {f"{d:.3f}": rocs[tag][d][2] for d in depths}}
+        table.append({"configuration": tag, "runs (cal / test per class)": f"{nc} / {nt}",
+                      "false alarms": _fa_text(k_h, n_h),
+                      **{f"{100 * d:g} %": f"{rates[f'{d:.3f}']:.0%}" for d in depths},
                       "AUC 5 %": f"{rocs[tag][0.05][2]:.2f}"})
-        if sw and bb and snr_rng == snr:
-            r5 = rates["0.05"]
+        if main:
+            r5 = rates["0.050"]
             rows.append(ValidationRow(
-                "Section 3.7 / issue goal", "detection rate of a 5 % crack, switching control, "
-                f"ball bearing; false alarms ({n_test} test runs per class, calibrated on "
-                f"{n_cal} other healthy runs)", "5 % crack 'becomes visible' (goal: >= 95 % at "
-                "<= 5 % false alarms)", f"{r5:.0%} at {fa:.0%} false alarms (AUC "
-                f"{rocs[tag][0.05][2]:.2f}); 10 %: {rates['0.10']:.0%}; 20 %: {rates['0.20']:.0%}",
-                ">= 95 % at <= 5 %", "agrees" if r5 >= 0.95 and fa <= 0.05 else "differs",
-                "Healthy rotors vary (supports +-20 %, clearance 10-30 um, SNR 20-40 dB, "
-                "unbalance phase). With the Papadopoulos law a 5 % crack removes 0.27 % of the "
-                "k7 stiffness across the front, less than the ball bearing's own 2X content "
-                "varies with the clearance; the thesis gives neither its depth law nor a "
-                "detection statistic (one spectrogram per case)."))
-    sens = None
-    if not quick:
-        # Sensitivity to the reading of "a 5 % crack" (the thesis gives no depth law): the same
-        # detector (switching, ball bearing, SNR 20-40 dB, calibrated above) on fresh run-ups
-        # whose crack removes 5 % of the segment's stiffness across the front.
-        Xc, _ = make_runup_dataset(n_cal, (), True, True, 11, workers=2, snr_range_db=snr)
-        det = CrackDetector(false_alarm_rate=0.05).fit(Xc)
-        Xs, ys = make_runup_dataset(n_test, (0.05,), True, True, 33, workers=2, snr_range_db=snr,
-                                    crack_law="stiffness_ratio")
-        ps = det.predict(Xs)
-        fa_s, r_s = float(ps[ys == 0].mean()), float(ps[ys > 0].mean())
-        sens = {"false_alarm_rate": fa_s, "detection_rate_5pct": r_s}
+                "Section 3.7 / issue goal (depth a/D)", "detection rate of a crack of depth "
+                "a/D = 0.05 (Papadopoulos-Dimarogonas law), switching control, ball bearing, SNR "
+                f"20-40 dB; false alarms on {n_h} healthy test runs ({nt} test runs per crack "
+                f"depth; detector calibrated on {nc} other healthy runs)", "5 % crack 'becomes "
+                "visible' (goal: >= 95 % at <= 5 % false alarms)", f"{r5:.0%} at "
+                f"{_fa_text(k_h, n_h)} false alarms; {at5['0.050']:.0%} at the test ROC's 5 % "
+                f"point (AUC {rocs[tag][0.05][2]:.2f}); detector set for 1 %: "
+                f"{rates1['0.050']:.0%} at {_fa_text(k1, n_h)}; a/D 0.075: {rates['0.075']:.0%}; "
+                f"0.1: {rates['0.100']:.0%}", ">= 95 % at <= 5 %",
+                "agrees" if (r5 >= 0.95 and fa <= 0.05)
+                or (rates1["0.050"] >= 0.95 and k1 / n_h <= 0.05) else "differs",
+                "Healthy rotors vary (supports +-20 %, clearance 10-30 um, SNR 20-40 dB of the "
+                "whole record, unbalance phase). a/D = 0.05 removes 0.27 % of the k7 stiffness "
+                "across the front (the FE rotor with the same crack in the element next to "
+                "bearing 2 shifts f1 by only 0.008 %); its 2X/3X kicks of the modes stand 0-5 dB "
+                "above the region-II noise floor at 20-30 dB SNR, so the noisier runs are missed. "
+                "Our limit of detection (>= 95 %) is given in the next row."))
+            rows.append(ValidationRow(
+                "Section 3.7 (limit of detection)", "smallest depth a/D of the list detected in "
+                ">= 95 % of runs, same detector and configuration", "not given (5 % visible)",
+                f"a/D = {lod:g}" if lod else "none of the list",
+                "-", "qualitative", "Depths tried: " + ", ".join(f"{d:g}" for d in depths) +
+                f"; the a/D = 0.075 crack is a {_loss_pct(0.075):.2f} % stiffness loss."))
+    if sens is not None:
+        v = out[next(k for k in out if k.startswith("switching, ball") and "SNR 20" in k)]
+        k_h, n_h = v["false_alarms"]
+        k1 = v["strict_1pct"]["false_alarms"][0]
+        r_s, r_s1 = sens["detection_rate_5pct"], sens["detection_rate_1pct"]
+        sens["false_alarm_rate"] = v["false_alarm_rate"]
+        ok = (r_s >= 0.95 and v["false_alarm_rate"] <= 0.05) or (r_s1 >= 0.95 and k1 / n_h <= 0.05)
         rows.append(ValidationRow(
-            "Section 3.7 (sensitivity)", "detection rate of a '5 % crack' read as a 5 % stiffness "
-            "loss (dk_zeta/k = 0.05), switching, ball bearing, SNR 20-40 dB; false alarms on "
-            "fresh healthy runs", "5 % crack visible", f"{r_s:.0%} at {fa_s:.0%} false alarms",
-            ">= 95 % at <= 5 %", "agrees" if r_s >= 0.95 and fa_s <= 0.05 else "differs",
-            "Not our default: the default reads the depth a/D through the Papadopoulos-"
-            "Dimarogonas law (a 0.27 % loss at a/D = 0.05). Under this second reading, common in "
-            "Mayes-Davies studies, the thesis's claim holds; which one the thesis meant it does "
-            "not say."))
+            "Section 3.7 / issue goal (stiffness ratio)", "detection rate of a '5 % crack' read "
+            "as the thesis model's parameter dk_zeta/k = 0.05 (eq 3.28), switching, ball "
+            f"bearing, SNR 20-40 dB ({sens['n_per_class']} fresh cracked runs); false alarms "
+            f"on the {n_h} healthy test runs", "5 % crack visible (goal: >= 95 % at <= 5 % "
+            "false alarms)", f"{r_s:.0%} at {_fa_text(k_h, n_h)} false alarms; detector set for "
+            f"1 %: {r_s1:.0%} at {_fa_text(k1, n_h)} (AUC {sens['auc']:.2f})",
+            ">= 95 % at <= 5 %", "agrees" if ok else "differs",
+            "The thesis's crack model (eq 3.28) takes the stiffness changes dk_zeta, dk_eta "
+            f"directly and gives no depth law; read that way (a/D = {_depth_for_loss(0.05):.2f} "
+            "by Papadopoulos-Dimarogonas on k7) the thesis's claim holds. The library's default "
+            "crack depth is a/D (previous rows)."))
     hi = [v for k, v in out.items() if "SNR 50" in k]
     if hi:
         v = hi[0]
         rows.append(ValidationRow(
-            "Section 3.7 (sensitivity)", "detection rate of a 5 % crack, switching, ball "
+            "Section 3.7 (sensitivity)", "detection rate of a 5 % crack (a/D), switching, ball "
             "bearing, with a quieter sensor (SNR 50-60 dB)", "5 % crack visible",
-            f"{v['detection_rate']['0.05']:.0%} at {v['false_alarm_rate']:.0%} false alarms "
-            f"(AUC {v['auc']['0.05']:.2f})", ">= 95 % at <= 5 %",
-            "agrees" if v["detection_rate"]["0.05"] >= 0.95 and v["false_alarm_rate"] <= 0.05
-            else "differs", "Noise-free, the 5 % crack's 3X line sits about 15 dB above the "
-            "ball bearing's; with the noise power set relative to the whole run-up (dominated by "
-            "the region-III resonance) a 20-40 dB SNR buries it in region II."))
+            f"{v['detection_rate']['0.050']:.0%} at {v['false_alarm_rate']:.0%} false alarms "
+            f"(AUC {v['auc']['0.050']:.2f})", ">= 95 % at <= 5 %",
+            "agrees" if v["detection_rate"]["0.050"] >= 0.95 and v["false_alarm_rate"] <= 0.05
+            else "differs", "With less noise the 2X/3X kicks of a/D = 0.05 stand clear of the "
+            "floor: the goal's limit at 20-40 dB is the sensor noise, not the ball bearing."))
+    sw_rows = {k: v for k, v in out.items() if "SNR 20" in k}
+    if len(sw_rows) == 4:
+        d = {k: v["detection_rate"]["0.050"] for k, v in sw_rows.items()}
+        rows.append(ValidationRow(
+            "Sections 3.6-3.7", "detection rate of a/D = 0.05 with switching vs negative "
+            "feedback (ball; linear bearing)", "switching makes the small crack visible",
+            "ball " + " vs ".join(f"{d[k]:.0%}" for k in sw_rows if "ball" in k) + "; linear "
+            + " vs ".join(f"{d[k]:.0%}" for k in sw_rows if "linear" in k),
+            "switching higher", "agrees" if all(
+                d[f"switching, {b} bearing, SNR 20-40 dB"] >=
+                d[f"negative feedback, {b} bearing, SNR 20-40 dB"] for b in ("ball", "linear"))
+            else "differs", "The reversed loop lowers the damping of the disk-1 mode, so the "
+            "crack's 2X/3X kicks ring longer; the actuator at disk 1 cannot reach the disk-2 mode "
+            "of the tuned DMSDM (k4 at its lower bound)."))
     report.section("Detection rate against crack depth", "Rows: configuration; columns: "
                    "false-alarm rate on independent healthy run-ups and detection rate per "
-                   "crack depth a/D; detector calibrated for 5 % false alarms.")
+                   "crack depth a/D; detector (crossing features, one-class) calibrated for 5 % "
+                   "false alarms.")
     report.table(table)
     fig, axes = plt.subplots(1, len(rocs), figsize=(4 * len(rocs), 3.6), squeeze=False)
     for ax, (tag, rr) in zip(axes[0], rocs.items(), strict=True):
         for d, (fpr, tpr, auc) in rr.items():
-            ax.plot(fpr, tpr, label=f"{d:.0%} (AUC {auc:.2f})")
+            ax.plot(fpr, tpr, label=f"{100 * d:g} % (AUC {auc:.2f})")
         ax.plot([0, 1], [0, 1], "k:", lw=0.6)
         ax.set_title(tag, fontsize=8)
         ax.set_xlabel("false-alarm rate")
@@ -296,7 +354,7 @@ def _detection_part(rows, report, outdir: Path, quick: bool, n_cal: int, n_test:
     plt.close(fig)
     fig, ax = plt.subplots(figsize=(6, 3.6))
     for tag, v in out.items():
-        ax.plot([100 * d for d in depths], [v["detection_rate"][f"{d:.2f}"] for d in depths],
+        ax.plot([100 * d for d in depths], [v["detection_rate"][f"{d:.3f}"] for d in depths],
                 "o-", label=f"{tag} (FA {v['false_alarm_rate']:.0%})")
     ax.set_xlabel("crack depth a/D (%)")
     ax.set_ylabel("detection rate")
@@ -305,6 +363,39 @@ def _detection_part(rows, report, outdir: Path, quick: bool, n_cal: int, n_test:
     report.figure(fig, "Detection rate against crack depth.", save_to=outdir / "detection.png")
     plt.close(fig)
     return out if sens is None else {**out, "stiffness_ratio_reading": sens}
+
+
+def _clopper_pearson(k: int, n: int, level: float = 0.95) -> list[float]:
+    """Exact (Clopper-Pearson) confidence interval of a rate observed as ``k`` of ``n``."""
+    from scipy.stats import beta
+
+    a = (1 - level) / 2
+    lo = 0.0 if k == 0 else float(beta.ppf(a, k, n - k + 1))
+    hi = 1.0 if k == n else float(beta.ppf(1 - a, k + 1, n - k))
+    return [lo, hi]
+
+
+def _fa_text(k: int, n: int) -> str:
+    lo, hi = _clopper_pearson(k, n)
+    return f"{k / n:.0%} ({k}/{n}; 95 % CI {100 * lo:.0f}-{100 * hi:.0f} %)"
+
+
+def _depth_for_loss(loss: float) -> float:
+    """Depth a/D of the bundled k7 crack whose stiffness loss across the front is ``loss``."""
+    from scipy.optimize import brentq
+
+    return float(brentq(lambda a: _loss_pct(a) / 100 - loss, 0.01, 0.5, xtol=1e-4))
+
+
+def _loss_pct(depth_ratio: float) -> float:
+    """Stiffness loss across the front (%) of the bundled k7 crack of depth ``depth_ratio``."""
+    from rotorlab.core.spec import read_toml
+    from rotorlab.data import path
+    from rotorlab.rotor.crack import BreathingCrackSpec
+
+    table = read_toml(path("chapter3_runup.toml"))["crack"]
+    return 100 * BreathingCrackSpec.from_dict({**table, "depth_ratio": depth_ratio}
+                                              ).loss_ratios()[0]
 
 
 def _appendix_part(rows, report, outdir: Path, quick: bool):

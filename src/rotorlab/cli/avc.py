@@ -51,7 +51,7 @@ def register(app: typer.Typer) -> None:
     @app.command("avc", help=_HELP)
     @guarded
     def avc_cmd(
-        config: Path = typer.Argument(..., help="TOML file with an [avc] table."),
+        config: Path = typer.Argument(..., help="TOML file with an \\[avc] table."),
         out: Path = typer.Option(Path("results/avc"), "--out", help="Output directory."),
         quick: bool = typer.Option(False, "--quick", help="Shorter simulations, coarser grids."),
     ):

@@ -75,9 +75,11 @@ def run_diagnose(signal: Path, out: Path | None, *, detector: Path | None = None
                         f"healthy calibration). Criticals {diag.criticals_hz} Hz "
                         f"({diag.criticals_source}); region II {diag.regions.t_ii_start:.2f}-"
                         f"{diag.regions.t_ii_end:.2f} s.")
+            center = dict(zip(det.feature_names_, det.center_, strict=True))
             rep.table([{"feature": k, "value (dB)": f"{v:.2f}",
-                        "healthy median (dB)": f"{c:.2f}", "z": f"{diag.z_scores[k]:.2f}"}
-                       for (k, v), c in zip(diag.features.items(), det.center_, strict=True)])
+                        "healthy median (dB)": f"{center[k]:.2f}" if k in center else "-",
+                        "z": f"{diag.z_scores[k]:.2f}" if k in center else "not used"}
+                       for k, v in diag.features.items()])
             fig, ax = plt.subplots(figsize=(9, 4))
             diag.plot(ax=ax)
             rep.figure(fig, "Spectrogram of the analysed channel; order lines 1X-3X dashed, "

@@ -75,7 +75,7 @@ def register(app: typer.Typer) -> None:
     @app.command("lobes", help=_HELP)
     @guarded
     def lobes_cmd(
-        config: Path = typer.Argument(..., help="TOML file with a [lobes] table."),
+        config: Path = typer.Argument(..., help="TOML file with a \\[lobes] table."),
         out: Path = typer.Option(Path("results/lobes"), "--out", help="Output directory."),
         method: str = typer.Option(None, "--method",
                                    help="semi0, semi1, full, spectral or tlusty (overrides the config)."),

@@ -28,6 +28,8 @@ COMMAND_MODULES = [
     "rotorlab.cli.rub",
     "rotorlab.cli.avc",
     "rotorlab.cli.diagnose",
+    "rotorlab.cli.ballscrew",
+    "rotorlab.cli.chatter",
     "rotorlab.cli.reproduce",
 ]
 

@@ -32,8 +32,8 @@ HELP = (
 
 
 def rub_command(
-    config: Path = typer.Argument(..., help="The TOML file ([map] and optional [rotor], "
-                                  "[rub], [crack], [simulation] tables)."),
+    config: Path = typer.Argument(..., help="The TOML file (\\[map] and optional \\[rotor], "
+                                  "\\[rub], \\[crack], \\[simulation] tables)."),
     out: Path = typer.Option(None, "--out", help="Output directory (default results/<name>)."),
     workers: int = typer.Option(None, "--workers", help="Local worker processes."),
 ) -> None:

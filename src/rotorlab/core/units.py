@@ -95,14 +95,19 @@ def to_unit(value: object, unit: str, field: str = "value") -> float:
     if not hasattr(q, "units"):
         return float(q)
     if unit in SPEED_UNITS:
-        return _speed(q, unit, field, value)
+        return _clean(_speed(q, unit, field, value))
     try:
-        return float(q.to(unit).magnitude)
+        return _clean(float(q.to(unit).magnitude))
     except Exception:
         raise ParameterError(
             message(f"The '{field}' field", f"a quantity convertible to {unit}", value,
                     f"give the value in {unit} or a compatible unit.")
         ) from None
+
+
+def _clean(x: float) -> float:
+    """Drop the last-digit noise of unit conversions ("2075 rpm" -> 2075.0, not 2074.9999...)."""
+    return float(f"{x:.15g}")
 
 
 def _speed(q, unit: str, field: str, raw: str) -> float:

@@ -13,8 +13,9 @@ Pipeline (every step works on a measured record as well as on our simulations):
   (not from fixed times);
 * :func:`design_controller` - loop-shaping velocity feedback through the actuator at disk 1,
   designed on the linear DMSDM plant with python-control; both signs are checked stable;
-* :func:`region_features` - the crack indicator: amplitude at each critical frequency after
-  its kX crossing, and along the 2X/3X order lines, relative to the 1X line (region II STFT);
+* :func:`region_features` - the crack indicators from the region-II STFT: line amplitudes
+  relative to 1X, and (the default detector's) the power along 2X/3X near the instants they
+  cross each critical relative to the measured noise floor (:func:`crossing_features`);
 * :class:`CrackDetector` - scikit-learn-style one-class detector calibrated on healthy rotors;
 * :func:`make_runup_dataset` - simulated healthy/cracked run-ups through the sweep engine.
 
@@ -37,13 +38,17 @@ from rotorlab.core.errors import ParameterError, SignalError, message
 from rotorlab.data import path as data_path
 
 __all__ = ["RunupRegions", "runup_regions", "model_criticals_hz", "ControllerDesign",
-           "design_controller", "region_features", "FEATURES", "CrackDetector",
-           "estimate_criticals", "ball_bearing_criticals_hz", "prepare_signal", "runup_point",
-           "make_runup_dataset", "RunupCase", "simulate_case", "sample_cases",
-           "features_of_cases", "calibrate_default", "default_detector_path", "DEFAULT_RTOL"]
+           "design_controller", "region_features", "crossing_features", "FEATURES",
+           "DEFAULT_FEATURES", "CrackDetector", "estimate_criticals", "ball_bearing_criticals_hz",
+           "prepare_signal", "default_detector_path", "DEFAULT_RTOL"]
 
-#: Feature names, in column order of the feature matrices.
-FEATURES = ("crit1_over_1x_db", "crit2_over_1x_db", "order2_over_1x_db", "order3_over_1x_db")
+#: Feature names, in column order of the feature matrices: four region-II line amplitudes
+#: relative to 1X (the first detector) and four crossing local SNRs (the default detector).
+FEATURES = ("crit1_over_1x_db", "crit2_over_1x_db", "order2_over_1x_db", "order3_over_1x_db",
+            "x2c1_snr_db", "x2c2_snr_db", "x3c1_snr_db", "x3c2_snr_db")
+#: Features of the default detector: kX-band power over the measured noise floor near the
+#: instants where the 2X/3X lines cross the criticals (see :func:`region_features`).
+DEFAULT_FEATURES = ("x2c1_snr_db", "x2c2_snr_db", "x3c1_snr_db", "x3c2_snr_db")
 #: Loosest solver tolerance whose features agree with rtol 1e-9 (see the diagnosis report).
 DEFAULT_RTOL = 1e-4
 
@@ -407,7 +412,9 @@ def _band_amp(a, f, fc, bw):
 
 
 def region_features(time_s, speed_hz, x, regions: RunupRegions, *, window_s: float = 0.5,
-                    overlap: float = 0.9, bandwidth_hz: float = 2.0) -> dict:
+                    overlap: float = 0.9, bandwidth_hz: float = 2.0, x_other=None,
+                    lead_s: float = 1.0, crossing_window_s: tuple[float, float] = (0.25, 0.75)
+                    ) -> dict:
     """Crack indicator features from the region-II STFT of one displacement channel.
 
     * ``crit<i>_over_1x_db``: mean amplitude within ``bandwidth_hz`` of critical ``i`` over
@@ -416,6 +423,17 @@ def region_features(time_s, speed_hz, x, regions: RunupRegions, *, window_s: flo
       linear rotor has only the 1X line, far below the criticals in region II.
     * ``order<k>_over_1x_db``: mean amplitude along the kX order line over region II relative
       to the 1X line (dB), k = 2, 3.
+    * ``x<k>c<i>_snr_db`` (the default detector's): power in the ``bandwidth_hz`` band along the
+      kX line over the frames from ``crossing_window_s[0]`` before to ``crossing_window_s[1]``
+      after the instant at which kX crosses critical ``i`` (spin = f_i / k), relative to the
+      noise power expected in that band (dB), k = 2, 3 and i = 1, 2. The noise floor is
+      measured per frame as the median STFT power of the bins away from every order line
+      (k = 1..8) and critical (median / ln 2 = mean for chi-square noise bins), so the feature
+      is about 0 dB where only noise is, whatever the sensor's noise level; a crossing outside
+      ``[t_II_start - lead_s, t_II_end]`` gives 0 dB. A crack's kX forcing kicks mode ``i``
+      as kX passes through it: a short transient, which these windows match (a mean over the
+      whole region dilutes it several times). With ``x_other`` (the orthogonal displacement
+      of the same station) the band and noise powers of both channels are added.
 
     Parameters
     ----------
@@ -427,6 +445,13 @@ def region_features(time_s, speed_hz, x, regions: RunupRegions, *, window_s: flo
         STFT segment length (s) and overlap fraction (-).
     bandwidth_hz : float
         Half-width of the bands around the lines (Hz).
+    x_other : array_like of shape (n,), optional
+        Orthogonal displacement channel (m), for the crossing features.
+    lead_s : float
+        How long before region II the crossing windows may start (s): the 2X line crosses the
+        first critical at spin = f1 / 2, close to the start of region II.
+    crossing_window_s : (float, float)
+        Window before and after each crossing instant (s).
 
     Returns
     -------
@@ -479,6 +504,93 @@ def region_features(time_s, speed_hz, x, regions: RunupRegions, *, window_s: flo
         ok = k * spin < f[-1] - bandwidth_hz
         val = float(_band_amp(a[:, ok], f, k * spin[ok], bandwidth_hz).mean()) if ok.any() else 0.0
         out[f"order{k}_over_1x_db"] = 20 * math.log10((val + tiny) / ref)
+    out.update(crossing_features(t, np.asarray(speed_hz, float), np.asarray(x, float), regions,
+                                 x_other=x_other, window_s=window_s, overlap=overlap,
+                                 bandwidth_hz=bandwidth_hz, lead_s=lead_s,
+                                 window_after_s=crossing_window_s))
+    return out
+
+
+def _stft_power(x, fs, window_s, overlap):
+    import scipy.signal as sps
+
+    nper = int(round(window_s * fs))
+    f, tt, z = sps.stft(x, fs, window="hann", nperseg=nper, noverlap=int(round(overlap * nper)),
+                        boundary=None, padded=False, detrend=False)
+    return f, tt, np.abs(z) ** 2
+
+
+def crossing_features(time_s, speed_hz, x, regions: RunupRegions, *, x_other=None,
+                      window_s: float = 0.5, overlap: float = 0.9, bandwidth_hz: float = 2.0,
+                      lead_s: float = 1.0, window_after_s: tuple[float, float] = (0.25, 0.75),
+                      max_order: int = 8) -> dict:
+    """The ``x<k>c<i>_snr_db`` features of :func:`region_features` (see there) (dB).
+
+    Examples
+    --------
+    Pure noise reads near 0 dB (a few dB either way: the windows are short); a 2X tone in
+    the window reads well above:
+
+    >>> fs = 1000.0
+    >>> t = np.arange(0, 12, 1 / fs)
+    >>> sp = 4.0 * t
+    >>> reg = runup_regions(t, sp, [30.0, 46.0])
+    >>> noise = np.random.default_rng(0).normal(0, 1, t.size)
+    >>> f0 = crossing_features(t, sp, noise, reg)
+    >>> bool(abs(f0["x2c1_snr_db"]) < 6)
+    True
+    >>> tone = 2 * np.sin(2 * np.pi * np.cumsum(2 * sp) / fs)
+    >>> bool(crossing_features(t, sp, noise + tone, reg)["x2c1_snr_db"] > 10)
+    True
+    """
+    t = np.asarray(time_s, float)
+    sp = np.maximum.accumulate(np.asarray(speed_hz, float))
+    fs = 1.0 / float(np.median(np.diff(t)))
+    t_lo = regions.t_ii_start - lead_s
+    sel = (t >= t_lo - window_s / 2) & (t <= regions.t_ii_end + window_s / 2)
+    if int(sel.sum()) < int(2 * window_s * fs):
+        raise SignalError(message("Region II of the record", f"at least {2 * window_s:g} s long",
+                                  f"{sel.sum() / fs:.2f} s", "record a slower run-up."))
+    chans = [np.asarray(x, float)] + ([np.asarray(x_other, float)] if x_other is not None else [])
+    powers = []
+    for c in chans:
+        seg = c[sel] - c[sel].mean()
+        f, tt, p = _stft_power(seg, fs, window_s, overlap)
+        powers.append(p)
+    tf = tt + t[sel][0]
+    spin = np.interp(tf, t, sp)
+    fmax = min(0.45 * fs, 3.0 * max(regions.criticals_hz))
+    away = (f[:, None] > 2.0) & (f[:, None] < fmax) & np.ones((1, tf.size), bool)
+    for k in range(1, max_order + 1):
+        away &= np.abs(f[:, None] - k * spin[None, :]) > bandwidth_hz + 1.0
+    for c in regions.criticals_hz:
+        away &= np.abs(f[:, None] - c) > bandwidth_hz + 1.0
+    cols = away.any(axis=0)
+    floor = np.zeros(tf.size)
+    for p in powers:
+        pf = np.where(away, p, np.nan)
+        floor[cols] += np.nanmedian(pf[:, cols], axis=0) / math.log(2.0)
+    out = {}
+    for k in (2, 3):
+        band = np.abs(f[:, None] - k * spin[None, :]) <= bandwidth_hz
+        pw = sum(np.where(band, p, 0.0).sum(axis=0) for p in powers)
+        nz = band.sum(axis=0) * floor
+        for i in range(2):
+            name = f"x{k}c{i + 1}_snr_db"
+            if i >= len(regions.criticals_hz):
+                out[name] = 0.0
+                continue
+            tc = _first_time_reaching(t, sp, regions.criticals_hz[i] / k)
+            if tc is None:
+                out[name] = 0.0
+                continue
+            fr = (tf >= max(tc - window_after_s[0], t_lo)) & (tf <= min(tc + window_after_s[1],
+                                                                        regions.t_ii_end))
+            fr &= cols & (k * spin < fmax - bandwidth_hz)
+            if int(fr.sum()) < 2 or float(nz[fr].mean()) <= 0:
+                out[name] = 0.0
+                continue
+            out[name] = 10.0 * math.log10(float(pw[fr].mean()) / float(nz[fr].mean()))
     return out
 
 
@@ -528,16 +640,19 @@ class CrackDetector:
     """One-class crack detector calibrated on healthy run-ups (scikit-learn estimator style).
 
     The score of a run-up is the largest robust z-score of its features over the healthy
-    population (median, MAD-based scale); the threshold is the ``1 - false_alarm_rate``
-    quantile of the healthy scores times ``margin`` (so the calibrated false-alarm rate on the
-    calibration set is at most ``false_alarm_rate``).
+    population (median, MAD-based scale); the threshold is the ``k``-th smallest of the ``n``
+    healthy scores with ``k = ceil((n + 1)(1 - false_alarm_rate))`` (the split-conformal
+    rule: for a new healthy run exchangeable with the calibration runs the false-alarm
+    probability is at most ``false_alarm_rate``; Vovk et al. 2005 -- approximately, as the
+    median and scale come from the same runs), times ``margin``. With too few runs for that
+    rank (``k > n``) the largest score is used.
 
     Parameters
     ----------
     false_alarm_rate : float
         Target false-alarm rate on healthy rotors (-), in (0, 0.5).
     features : sequence of str or None
-        Feature columns to use (default all of :data:`FEATURES`).
+        Feature columns to use (default :data:`DEFAULT_FEATURES`).
     margin : float
         Factor (>= 1) on the calibrated threshold (-).
     min_scale_db : float
@@ -554,8 +669,8 @@ class CrackDetector:
     Examples
     --------
     >>> rng = np.random.default_rng(0)
-    >>> det = CrackDetector(false_alarm_rate=0.05).fit(rng.normal(0, 1, (200, 4)))
-    >>> int(det.predict(np.array([[0.0, 0, 0, 0], [0, 12, 0, 0]])).sum())
+    >>> det = CrackDetector(false_alarm_rate=0.05).fit(rng.normal(0, 1, (200, 8)))
+    >>> int(det.predict(np.array([[0.0] * 8, [0.0] * 5 + [12.0, 0, 0]])).sum())
     1
     """
 
@@ -572,7 +687,7 @@ class CrackDetector:
             raise ParameterError(message("The feature matrix 'X'", f"shape (n, {len(FEATURES)}) "
                                          f"with columns {FEATURES}", X.shape,
                                          "build it with make_runup_dataset or region_features."))
-        names = tuple(self.features) if self.features is not None else FEATURES
+        names = tuple(self.features) if self.features is not None else DEFAULT_FEATURES
         bad = [n for n in names if n not in FEATURES]
         if bad:
             raise ParameterError(message("CrackDetector 'features'", f"names from {FEATURES}",
@@ -580,7 +695,7 @@ class CrackDetector:
         return X[:, [FEATURES.index(n) for n in names]], names
 
     def fit(self, X, y=None):
-        """Calibrate on healthy feature rows ``X`` (n, 4); rows with ``y > 0`` are ignored."""
+        """Calibrate on healthy feature rows ``X`` (n, len(FEATURES)); rows with ``y > 0`` are ignored."""
         if not 0 < self.false_alarm_rate < 0.5:
             raise ParameterError(message("CrackDetector 'false_alarm_rate'", "in (0, 0.5)",
                                          self.false_alarm_rate, "use 0.05."))
@@ -595,7 +710,8 @@ class CrackDetector:
         mad = np.median(np.abs(Xc - self.center_), axis=0) * 1.4826
         self.scale_ = np.maximum(mad, self.min_scale_db)
         scores = self._score(Xc)
-        self.threshold_ = float(np.quantile(scores, 1 - self.false_alarm_rate, method="higher")
+        k = math.ceil((scores.size + 1) * (1.0 - self.false_alarm_rate) - 1e-9)
+        self.threshold_ = float(np.sort(scores)[min(k, scores.size) - 1]
                                 ) * self.margin
         self.n_healthy_ = int(Xc.shape[0])
         return self
@@ -672,15 +788,15 @@ def default_dmsdm_spec():
     return DmsdmSpec.from_toml(_data("chapter3_dmsdm.toml"), section="dmsdm_tuned")
 
 
+# The simulated data set lives in crack_dataset (kept apart for size); re-exported here lazily,
+# so that importing either module first works (crack_dataset imports this module).
+_DATASET_NAMES = ("RunupCase", "calibrate_default", "features_of_cases", "make_runup_dataset",
+                  "runup_point", "sample_cases", "simulate_case")
 
 
-# The simulated data set lives in crack_dataset (kept apart for size); re-exported here.
-from rotorlab.diagnosis.crack_dataset import (  # noqa: E402
-    RunupCase,
-    calibrate_default,
-    features_of_cases,
-    make_runup_dataset,
-    runup_point,
-    sample_cases,
-    simulate_case,
-)
+def __getattr__(name):
+    if name in _DATASET_NAMES:
+        from rotorlab.diagnosis import crack_dataset
+
+        return getattr(crack_dataset, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -218,7 +218,7 @@ def make_runup_dataset(n: int, crack_depths=(0.05, 0.1, 0.2, 0.3, 0.4), switchin
 
     Returns
     -------
-    X : ndarray of shape (n * (1 + len(crack_depths)), 4)
+    X : ndarray of shape (n * (1 + len(crack_depths)), len(FEATURES))
         Features (dB), columns :data:`FEATURES`.
     y : ndarray of shape (n * (1 + len(crack_depths)),)
         Crack depth a/D (-), 0 for healthy rotors.
@@ -232,7 +232,7 @@ def make_runup_dataset(n: int, crack_depths=(0.05, 0.1, 0.2, 0.3, 0.4), switchin
     return X, y
 
 
-def calibrate_default(path, n: int = 30, random_state: int = 2026, workers: int | None = None):
+def calibrate_default(path, n: int = 120, random_state: int = 2026, workers: int | None = None):
     """Calibrate the bundled detector on ``n`` healthy switching-control run-ups and save it.
 
     The stored ``criticals_hz`` (nominal machine, bearing linearised at its static load) are

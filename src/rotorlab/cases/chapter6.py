@@ -1,0 +1,260 @@
+"""Chapter 6 of the thesis: precision control of a ball screw drive (P-PI, LSDP, IGSLS, hybrid).
+
+Runs :func:`rotorlab.machining.ballscrew.study.run_ballscrew_study` on the bundled
+``ballscrew_chapter6.toml`` and sets the measured figures beside the thesis's (sec. 6.5).
+The thesis values below fill only the "thesis" column of the validation table.
+
+Engineering choices where the thesis is silent or inconsistent (see also the module
+docstrings of :mod:`rotorlab.machining.ballscrew.model` and ``.control``):
+
+* eq 6.4-6.5 print ``c/(E I)``; the axial compliance of a screw segment is ``c/(E A)``;
+* ``J11, J12, J22, m`` of eq 6.8 come from a Rayleigh-Ritz reduction with static shapes;
+* the far-end bearing has clearance (Figure 6.3, the LPV case); C1 = 0.001 N m s/rad,
+  C2 = 0.01 N s/m as stated (no damping across the transmission);
+* the P-PI ``K_p1 = 12e6`` is the position-loop stiffness (N/m) in virtual-force units; the
+  cascade outer gain is ``K_p1/K_p2`` = 353 1/s;
+* the trajectories' durations (2 s for the abrupt 150 mm move, 4 s for the full travel) and
+  the cutting-force amplitude (200 N, half-immersion one-tooth pulses) are not given; only
+  ratios between controllers are compared with the thesis's absolute errors;
+* no motor saturation is modelled: a tracking error above 10 mm counts as loss of stability.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from rotorlab.cases.base import CaseOutput, ValidationRow
+from rotorlab.data import path as data_path
+from rotorlab.report import Report
+
+#: Thesis reference values (sec. 6.5) -- for the "thesis" column only.
+THESIS_BANDS = {"P-PI": "0-40 Hz and > 220 Hz", "LSDP low": "0-35 Hz and > 220 Hz",
+                "hybrid": "0-55 Hz and > 220 Hz"}
+THESIS_HIGH_GAIN = "0-70 Hz; amplified 240-375 Hz; reduced only above 375 Hz"
+THESIS_CROSSOVER = "P-PI and LSDP 40-230 Hz; hybrid 75-230 Hz"
+THESIS_ABRUPT_UM = (115.0, 73.0)
+THESIS_TRAVEL_UM = (66.0, 43.0)
+THESIS_TORQUE_RATIO = 4.0
+THESIS_UNSTABLE_START_MM = 350.0
+
+
+def config_path() -> Path:
+    """Bundled study configuration."""
+    return data_path("ballscrew_chapter6.toml")
+
+
+def load_spec(path=None):
+    """Read a :class:`~rotorlab.machining.ballscrew.spec.BallScrewStudySpec` (``[ballscrew]``)."""
+    from rotorlab.machining.ballscrew.spec import BallScrewStudySpec
+
+    return BallScrewStudySpec.from_toml(config_path() if path is None else path,
+                                        section="ballscrew")
+
+
+def _bands(b) -> str:
+    return ", ".join(f"{lo:.0f}-{hi:.0f} Hz" if hi != float("inf") else f"> {lo:.0f} Hz"
+                     for lo, hi in b)
+
+
+def _row(fig, qty, thesis, ours, tol, ok, why="", qualitative=False):
+    status = "qualitative" if qualitative else ("agrees" if ok else "differs")
+    return ValidationRow(fig, qty, thesis, ours, tol, status, why)
+
+
+def _rows(s: dict) -> list[ValidationRow]:
+    rows = []
+    pl = s["plant"]["natural_frequency_hz"]
+    keys = list(pl)
+    dec = all(pl[k][0] > pl[k][1] for k in keys) and pl[keys[0]][0] > pl[keys[-1]][0]
+    rows.append(_row("Figure 6.3 / sec. 6.2.3", "first natural frequency vs carriage position "
+                     "and mass (bearing clearance)", "decreases with position and with mass",
+                     "; ".join(f"{k}: {v[0]:.0f} -> {v[1]:.0f} Hz" for k, v in pl.items()),
+                     "same trend", dec, "2-DOF model of eq 6.6 with the far end free; the "
+                     "thesis's map values are not printed."))
+    d = s["designs"]
+    for nm, lab in (("P-PI", "P-PI"), ("LSDP low", "LSDP (1e7)"), ("hybrid", "hybrid")):
+        b = d[nm]["suppression_bands_hz"]
+        lo_edge = b[0][1]
+        thesis_edge = {"P-PI": 40.0, "LSDP low": 35.0, "hybrid": 55.0}[nm]
+        rows.append(_row("Figure 6.6a", f"{lab}: input-disturbance suppression bands "
+                         "(|1/(1+L)| < 1)", THESIS_BANDS[nm], _bands(b),
+                         "low band edge within 25 %", abs(lo_edge / thesis_edge - 1) <= 0.25,
+                         "Read off the thesis plot; our plant resonance (210 Hz at 20 mm) sets "
+                         "the upper band."))
+    b = d["LSDP high"]["suppression_bands_hz"]
+    amp = [(b[i][1], b[i + 1][0]) for i in range(len(b) - 1)]
+    rows.append(_row("Figure 6.6b", "high-gain LSDP (1e8): suppression / amplification",
+                     THESIS_HIGH_GAIN, f"suppressed {_bands(b)}; amplified "
+                     + ", ".join(f"{a:.0f}-{c:.0f} Hz" for a, c in amp),
+                     "low edge within 25 %, amplification reaching 300-450 Hz",
+                     abs(b[0][1] / 70 - 1) <= 0.25 and 300 <= b[-1][0] <= 450, ""))
+    xo = {k: d[k]["gain_crossovers_hz"] for k in ("P-PI", "LSDP low", "hybrid")}
+    rows.append(_row("Figure 6.7a", "loop gain crossover frequencies (Hz)", THESIS_CROSSOVER,
+                     "; ".join(f"{k}: {v[0]:.0f}-{v[-1]:.0f}" for k, v in xo.items()),
+                     "first crossover within 25 %", abs(xo["P-PI"][0] / 40 - 1) <= 0.25
+                     and abs(xo["hybrid"][0] / 75 - 1) <= 0.25, ""))
+    rows.append(_row("Sec. 6.5.1", "stability margins (modulus margin 1/Ms, phase margin)",
+                     "controllers tuned to similar margins (Ms 1.5-2 in industry)",
+                     "; ".join(f"{k}: Ms {d[k]['peak_sensitivity']:.2f}, PM "
+                               f"{d[k]['phase_margin_deg']:.0f} deg" for k in
+                               ("P-PI", "LSDP low", "LSDP high", "hybrid")),
+                     "qualitative", False, "The thesis gains give Ms up to 2.8 on our model "
+                     "(the lightly damped 210 Hz mode); we keep the thesis gains.",
+                     qualitative=True))
+    fr = s["disturbance_frf"]
+    best = min(("P-PI", "LSDP low", "hybrid"), key=lambda k: fr[k]["peak_compliance_um_per_N"])
+    rows.append(_row("Sec. 6.5.1 (eq 6.21)", "peak carriage compliance x2/d2 (um/N)",
+                     "hybrid lowest among P-PI, low-gain LSDP, hybrid",
+                     "; ".join(f"{k}: {fr[k]['peak_compliance_um_per_N']:.2f}" for k in
+                               ("P-PI", "LSDP low", "hybrid", "LSDP high")),
+                     "ordering", best == "hybrid", ""))
+    a = s["abrupt"]
+    ratio = a["hybrid"]["max_error_um"] / a["P-PI"]["max_error_um"]
+    tr = THESIS_ABRUPT_UM[1] / THESIS_ABRUPT_UM[0]
+    rows.append(_row("Figure 6.8", "abrupt 150 mm move: max tracking error after 0.08 s, "
+                     "P-PI / hybrid (um)", f"{THESIS_ABRUPT_UM[0]:.0f} / {THESIS_ABRUPT_UM[1]:.0f}"
+                     f" (ratio {tr:.2f})", f"{a['P-PI']['max_error_um']:.0f} / "
+                     f"{a['hybrid']['max_error_um']:.0f} (ratio {ratio:.2f})",
+                     "ratio within 25 %", abs(ratio / tr - 1) <= 0.25,
+                     "Absolute errors scale with the move's speed, which the thesis does not "
+                     "give (ours: 150 mm in 2 s, abrupt start); the ratio is comparable."))
+    rows.append(_row("Figure 6.8", "low-gain LSDP alone vs P-PI, max error (um)",
+                     "LSDP error much larger than P-PI", f"{a['LSDP low']['max_error_um']:.0f} vs "
+                     f"{a['P-PI']['max_error_um']:.0f}", "ordering",
+                     a["LSDP low"]["max_error_um"] > a["P-PI"]["max_error_um"],
+                     "Our LSDP loop has a far higher low-frequency gain (W(0) = 1e8 N/m on a "
+                     "type-1 plant) than the P-PI's velocity-error constant Kp1' = 353 1/s, so "
+                     "it tracks a ramp better; the thesis itself says so for Figure 6.7a."))
+    rows.append(_row("Figure 6.8", "high-gain LSDP max error (um)", "further reduced to a small "
+                     "value", f"{a['LSDP high']['max_error_um']:.1f}", "smallest of all",
+                     a["LSDP high"]["max_error_um"] <= min(v["max_error_um"] for k, v in
+                                                           a.items() if isinstance(v, dict)), ""))
+    m = s["milling"]
+    tq = m["LSDP high"]["torque_peak_to_peak_Nm"] / m["LSDP low"]["torque_peak_to_peak_Nm"]
+    rows.append(_row("Figure 6.9 (experiment)", "milling at 35.8 Hz: torque variation high/low "
+                     "gain LSDP", f"{THESIS_TORQUE_RATIO:.0f}x", f"{tq:.2f}x",
+                     "within a factor 2", 0.5 <= tq / THESIS_TORQUE_RATIO <= 2.0,
+                     "Simulation with a half-sine one-tooth force (harmonics of 35.8 Hz); the "
+                     "thesis ratio is measured, and depends on the harmonic content of the real "
+                     "cutting force and on the drive's high-frequency dynamics."))
+    names = ("P-PI", "LSDP low", "hybrid")
+    best_e = min(names, key=lambda k: m[k]["max_error_um"])
+    best_v = min(names, key=lambda k: m[k]["speed_peak_to_peak_rad_s"])
+    rows.append(_row("Figure 6.9 (experiment)", "milling: table error / motor-speed variation "
+                     "(um / rad/s)", "hybrid lowest error and minimum speed variation",
+                     "; ".join(f"{k}: {m[k]['max_error_um']:.1f} / "
+                               f"{m[k]['speed_peak_to_peak_rad_s']:.2f}" for k in
+                               (*names, "LSDP high")), "ordering among P-PI, LSDP low, hybrid",
+                     best_e == "hybrid" and best_v == "hybrid", ""))
+    rb = s["robustness"]
+    fu = {k: rb[k]["first_unstable_position_m"][list(rb[k]["first_unstable_position_m"])[0]]
+          for k in ("LSDP low", "LSDP high", "hybrid")}
+    far = s["far_start"]
+    rows.append(_row("Sec. 6.5.1", "fixed LSDP (designed at 20 mm, 25 kg): first unstable "
+                     "carriage position (mm)", f"unstable from a {THESIS_UNSTABLE_START_MM:.0f} mm "
+                     "start", "; ".join(f"{k}: {'-' if v is None else f'{1e3 * v:.0f}'}" for k, v in
+                                        fu.items()) + "; time response from 350 mm diverges: "
+                     + (", ".join(far["diverged"]) or "none"), "a fixed LSDP unstable by 350-500 mm",
+                     any(v is not None and v <= 0.5 for v in fu.values()),
+                     "Closed-loop eigenvalues with the plant frozen along the screw; the "
+                     "thesis does not say which shaping factor it used there."))
+    rows.append(_row("Sec. 6.5.1", "P-PI robust stability over 25-45 kg, 20-920 mm",
+                     "robustly stable", str(rb["P-PI"]["all_stable"]), "all stable",
+                     rb["P-PI"]["all_stable"], ""))
+    rows.append(_row("Sec. 6.5.2", "IGSLS (and hybrid IGSLS) stability over the grid and "
+                     "between its nodes", "stable over the complete range",
+                     f"IGSLS {rb['IGSLS']['all_stable']}, hybrid {rb['hybrid IGSLS']['all_stable']}"
+                     f" (fixed LSDP low: {rb['LSDP low']['fraction_stable']:.0%} of the points)",
+                     "all stable", rb["IGSLS"]["all_stable"] and rb["hybrid IGSLS"]["all_stable"],
+                     "Observer-form gains interpolated bilinearly in (mass, position)."))
+    me = rb["IGSLS mass estimate"]
+    upto = ("unstable from the first position" if me["stable_up_to_m"] is None
+            else f"stable up to c = {1e3 * me['stable_up_to_m']:.0f} mm")
+    rows.append(_row("Sec. 6.5.2", f"IGSLS scheduled with a {me['estimated_kg']:g} kg estimate on "
+                     f"a {me['true_kg']:g} kg carriage", "closed loop stays stable",
+                     f"stable: {me['all_stable']} ({upto})", "stable at all positions",
+                     me["all_stable"],
+                     "Eigenvalue check: the 30 kg design puts its internal model's resonance "
+                     "below the true 25 kg one (195 vs 210 Hz at 20 mm) and the lightly damped "
+                     "mode goes unstable (also with 1-5 % transmission damping); the reverse "
+                     "error (25 kg design on 30 kg) is stable up to ~410 mm."))
+    t = s["travel"]
+    ratio = t["hybrid IGSLS"]["max_error_um"] / t["P-PI"]["max_error_um"]
+    tr = THESIS_TRAVEL_UM[1] / THESIS_TRAVEL_UM[0]
+    rows.append(_row("Figure 6.10", "full-travel 7th-order move: max error P-PI / hybrid "
+                     "(P-PI + IGSLS) (um)", f"{THESIS_TRAVEL_UM[0]:.0f} / {THESIS_TRAVEL_UM[1]:.0f}"
+                     f" (ratio {tr:.2f})", f"{t['P-PI']['max_error_um']:.0f} / "
+                     f"{t['hybrid IGSLS']['max_error_um']:.0f} (ratio {ratio:.2f})",
+                     "ratio within 25 %", abs(ratio / tr - 1) <= 0.25,
+                     "Move duration not given (ours 4 s, 20 -> 920 mm); the LPV simulation "
+                     "varies plant and controller with the carriage position."))
+    rows.append(_row("Figure 6.10", "IGSLS alone vs hybrid, max error (um)", "IGSLS alone high",
+                     f"{t['IGSLS']['max_error_um']:.0f} vs {t['hybrid IGSLS']['max_error_um']:.0f}"
+                     f"; fixed LSDP low: {'lost' if t['LSDP low']['diverged'] else 'kept'} "
+                     "stability", "ordering",
+                     t["IGSLS"]["max_error_um"] > t["hybrid IGSLS"]["max_error_um"],
+                     "As for Figure 6.8: the loop-shaping loop alone has the higher "
+                     "low-frequency gain in our model."))
+    mm = s["mass_estimate"]
+    rows.append(_row("Sec. 6.1", "carriage mass estimated from the transient (kg)",
+                     "sufficient accuracy", f"{mm['estimated_kg']:.2f} (true {mm['true_kg']:g})",
+                     "within 5 %", abs(mm["estimated_kg"] / mm["true_kg"] - 1) <= 0.05,
+                     "Least squares on the rigid-body sum of eq 6.6 over the first 0.3 s of the "
+                     "P-PI move (simulated, noise-free signals)."))
+    return rows
+
+
+def write_figures(study, report: Report, outdir: Path | None = None) -> None:
+    """Add the study's figures to ``report`` (PNGs also saved into ``outdir`` when given)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    caps = {"plant": "Plant F1 -> x2 versus carriage position (25 kg) and first natural "
+                     "frequency versus position and mass (Figure 6.3).",
+            "disturbance_frf": "Input sensitivity (Figure 6.6) and carriage-force compliance "
+                               "(eq 6.21) of the controllers at 20 mm, 25 kg.",
+            "abrupt": "Abrupt 150 mm move from 20 mm, 25 kg (Figure 6.8).",
+            "milling": "Milling at 35.8 Hz tooth passing, feed 3.58 mm/s (Figure 6.9).",
+            "far_start": "The same move from 350 mm: fixed loop shaping (sec. 6.5.1).",
+            "travel": "Full-travel 7th-order move, LPV plant and scheduled controllers "
+                      "(Figure 6.10)."}
+    report.section("Figures", None)
+    for name, r in study.results.items():
+        ax = r.plot()
+        fig = np.atleast_1d(ax).ravel()[0].figure
+        fig.tight_layout()
+        report.figure(fig, caps.get(name, name),
+                      save_to=None if outdir is None else Path(outdir) / f"{name}.png")
+        plt.close(fig)
+
+
+def run(outdir: str | Path, *, quick: bool = False) -> CaseOutput:
+    """Run the chapter-6 case study, writing data files into ``outdir``.
+
+    Parameters
+    ----------
+    outdir : path
+        Directory for data files (created).
+    quick : bool
+        Coarser frequency and position tables.
+    """
+    from rotorlab.core.threads import single_threaded
+    from rotorlab.machining.ballscrew.study import run_ballscrew_study
+
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    spec = load_spec()
+    with single_threaded():
+        study = run_ballscrew_study(spec, quick=quick)
+    report = Report("Chapter 6 — precision control of a ball screw drive")
+    report.section("Choices", __doc__.split("Engineering choices")[1])
+    write_figures(study, report, outdir)
+    rows = _rows(study.summary)
+    report.section("Validation table")
+    report.table([r.__dict__ for r in rows])
+    for name, r in study.results.items():
+        r.save(outdir / f"chapter6_{name}.nc")
+    return CaseOutput("chapter6", rows, report, study.summary)

@@ -1,0 +1,491 @@
+"""Chapter 9 of the thesis: milling chatter in the time domain, indicators, CNN, speed regulation.
+
+Reproduces the time-domain claims of chapter 9 (sections 9.3.4-9.7) on the validation case
+(:class:`~rotorlab.machining.spec.MillingSpec` defaults: one effective flute, up-milling,
+a/D 0.237, Kn 2.1e8, Kt 5.6e8 N/m^2, 146 Hz, zeta 0.003, 2.6 kg, feed 0.1 mm/rev):
+
+- the 4 mm depth points of Figure 9.8 (2075 / 2125 / 2200 / 2225 rpm): Floquet class,
+  simulated verdict and amplitude (:mod:`rotorlab.machining.milling_sim`, fly-over model);
+- the chatter type at 3300 / 3650 rpm (Figures 9.4-9.6), with the two equal modes of eq 9.1
+  and with a feed-direction-only flexure (the experiments of Insperger et al. 2003);
+- chatter frequencies from simulation against eq 9.20 / 9.21 (Floquet multipliers);
+- HHT instantaneous frequency, STFT and tool-locus indicators (:mod:`rotorlab.signal.indicators`);
+- CNN accuracy on STFT and tool-locus images of the 12 x 20 grid at 20 dB SNR with a held-out,
+  stratified test split (:mod:`rotorlab.ml`); needs the optional torch;
+- spindle-speed regulation out of chatter (:mod:`rotorlab.machining.speed_regulation`).
+
+Thesis values appear only in the "thesis" column of the table.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from rotorlab.cases.base import CaseOutput, ValidationRow
+from rotorlab.report import Report
+
+__all__ = ["run"]
+
+#: Thesis reference claims (sections 9.3-9.7) -- for the "thesis" column only.
+THESIS_4MM = {2075.0: ("chatter", "about 200 um"), 2125.0: ("stable", "minimum amplitude"),
+              2200.0: ("stable", "about 1600 um"), 2225.0: ("chatter", "about 1800 um")}
+THESIS_HHT_2125 = "120-150 Hz"
+THESIS_CNN = {"stft": "80 % overall (Table 9.1)", "locus": "98.3 % (Table 9.2; abstract: up to 99.8 %)"}
+HHT_SPEEDS = (1950.0, 2075.0, 2125.0, 2200.0, 2225.0, 2300.0, 2400.0, 2500.0)
+LOCUS_SPEEDS = (2075.0, 2125.0, 2175.0, 2225.0)
+NAMES = {"stable": "stable", "period_doubling": "period doubling", "hopf": "Hopf"}
+
+
+def _spec(**kw):
+    from rotorlab.machining.spec import MillingSpec
+
+    return MillingSpec(**kw)
+
+
+def _sim(spec, n, w, **kw):
+    from rotorlab.machining.milling_sim import simulate_milling
+
+    return simulate_milling(spec, float(n), float(w), **kw)
+
+
+def _chatter_freq(sim):
+    from rotorlab.signal.indicators import dominant_chatter_frequency
+
+    fs = 1.0 / sim.data.attrs["dt_s"]
+    return dominant_chatter_frequency(sim.data["x"].values[sim.steady], fs,
+                                      1.0 / sim.data.attrs["tooth_period_s"], fmax=1000.0)
+
+
+# -- sections ------------------------------------------------------------------------------------
+def _four_mm(rows, rep, out, summary):
+    import matplotlib.pyplot as plt
+
+    from rotorlab.machining.milling_sim import floquet_label
+
+    spec = _spec()
+    fig, axes = plt.subplots(2, 2, figsize=(11, 6), sharex=True)
+    pts = {}
+    for ax, n in zip(axes.ravel(), THESIS_4MM, strict=True):
+        sim = _sim(spec, n, 4e-3)
+        sim.save(out / f"chapter9_sim_{int(n)}rpm_4mm.nc")
+        s = sim.summary()
+        lab = floquet_label(spec, n, 4e-3)
+        pts[n] = {"label": lab["label"], "modulus": lab["modulus"], "verdict": s["verdict"],
+                  "ptp_um": s["peak_to_peak_x_um"], "spread": s["once_per_rev_spread"]}
+        sim.plot(ax=ax)
+        th_state, th_amp = THESIS_4MM[n]
+        ours_chatter = lab["label"] != "stable"
+        agree = ours_chatter == (th_state == "chatter") and (s["verdict"] != "stable") == ours_chatter
+        rows.append(ValidationRow(
+            "Figure 9.7 / 9.8", f"{n:.0f} rpm, 4 mm: state and peak-to-peak x amplitude",
+            f"{th_state}, {th_amp}",
+            f"Floquet: {NAMES[lab['label']]} (|mu| = {lab['modulus']:.3f}); simulation: "
+            f"{NAMES[s['verdict']]}, {s['peak_to_peak_x_um']:.0f} um",
+            "same state; amplitude qualitative", "agrees" if agree else "differs",
+            "Amplitudes from our fly-over model (chip along the radial direction, eq 9.8-9.13) over "
+            "the last second; the thesis does not say how its amplitude is measured." if agree else
+            f"Our first lobe crosses 4 mm at about 2190 rpm (|mu| = {lab['modulus']:.3f} at 2200 rpm): "
+            "a marginal point, growth over 2 s is small; the thesis's zone 1 ends at 2200 rpm."))
+    rep.figure(fig, "Figure 9.8 counterpart: feed-direction displacement at 4 mm depth (fly-over "
+               "model) with the once-per-revolution samples.", save_to=out / "chapter9_time_4mm.png")
+    plt.close(fig)
+    # amplitude is not the chatter criterion (section 9.4): over the HHT speeds
+    amp = {}
+    for n in HHT_SPEEDS + (2175.0,):
+        sim = _sim(spec, n, 4e-3)
+        amp[n] = (floquet_label(spec, n, 4e-3)["label"], sim.summary()["peak_to_peak_x_um"])
+    st = [a for lab, a in amp.values() if lab == "stable"]
+    ch = [a for lab, a in amp.values() if lab != "stable"]
+    ok = bool(st and ch and max(st) > min(ch))
+    rows.append(ValidationRow(
+        "Section 9.4", "largest stable vs smallest chatter amplitude at 4 mm, 1950-2500 rpm (um)",
+        "stable 2200 rpm (~1600 um) far above chatter 2075 rpm (~200 um): amplitude is not the criterion",
+        f"stable max {max(st) if st else float('nan'):.0f} um vs chatter min {min(ch) if ch else float('nan'):.0f} um "
+        f"({', '.join(f'{n:.0f}: {a:.0f}' for n, (_, a) in sorted(amp.items()))})",
+        "qualitative: stable max > chatter min", "agrees" if ok else "differs",
+        "The tooth-pass harmonic 4 x 36.5 Hz meets the 146 Hz mode near 2190 rpm: the forced response "
+        "inside zone 1 is large (largest at its right end)."
+        + ("" if ok else " But 4 mm is 4-15 times the lobe minimum (0.26 mm), so our fly-over chatter "
+           "amplitudes are larger still: the thesis's 200 um at 2075 rpm is not reproduced.")))
+    summary["four_mm"] = pts
+    summary["amplitude_4mm_um"] = {f"{n:.0f}": a for n, (_, a) in amp.items()}
+
+
+def _types_3300_3650(rows, summary):
+    from rotorlab.machining.milling import milling_model
+    from rotorlab.machining.milling_sim import floquet_label
+    from rotorlab.signal.indicators import nearest_member
+    from rotorlab.stability.lobes import lobes
+
+    out = {}
+    freq_rows = []
+    for name, spec in (("2-DOF (eq 9.1)", _spec()), ("1-DOF feed flexure", _spec(modal_mass_y=1e6))):
+        lob = lobes(milling_model(spec), [3300.0, 3650.0], 0.01, n_scan=30)
+        res = []
+        for n, wc in zip((3300.0, 3650.0), lob.data["min_depth_m"].values, strict=True):
+            w = 1.5 * float(wc)
+            lab = floquet_label(spec, n, w)
+            sim = _sim(spec, n, w)
+            s = sim.summary()
+            f = _chatter_freq(sim)
+            res.append((n, w, lab, s, f))
+            freq_rows.append((f"{name}, {n:.0f} rpm, {1e3 * w:.2f} mm", lab, f,
+                              nearest_member(f, lab["chatter_frequencies_hz"])))
+        out[name] = {f"{n:.0f}": {"depth_mm": 1e3 * w, "floquet": lab["label"], "simulated": s["verdict"],
+                                  "period_two_ratio": s["period_two_ratio"]} for n, w, lab, s, _ in res}
+        txt = "; ".join(f"{n:.0f} rpm ({1e3 * w:.2f} mm = 1.5 x lobe): Floquet {NAMES[lab['label']]}, "
+                        f"simulated {NAMES[s['verdict']]}" for n, w, lab, s, _ in res)
+        pd_ok = res[1][2]["label"] == "period_doubling" and res[1][3]["verdict"] == "period_doubling"
+        rows.append(ValidationRow(
+            "Figures 9.4-9.6", f"chatter type at 3300 / 3650 rpm, {name}",
+            "chatter at both; 3650 rpm period doubling (Figure 9.6)", txt, "qualitative",
+            "agrees" if pd_ok else "differs",
+            "" if pd_ok else "With two equal modes (eq 9.1) the boundary at 3650 rpm is a Hopf one; the "
+            "period-doubling island of Insperger et al. (2003) belongs to their single-DOF flexure "
+            "(next row)."))
+    summary["types_3300_3650"] = out
+    return freq_rows
+
+
+def _frequencies(rows, rep, out, summary, freq_rows):
+    import matplotlib.pyplot as plt
+
+    from rotorlab.machining.milling import milling_model
+    from rotorlab.machining.milling_sim import floquet_label
+    from rotorlab.signal.indicators import nearest_member
+    from rotorlab.stability.lobes import lobes
+
+    spec = _spec()
+    for n in (2075.0, 2225.0, 2300.0):
+        lab = floquet_label(spec, n, 4e-3)
+        if lab["label"] != "stable":
+            f = _chatter_freq(_sim(spec, n, 4e-3))
+            freq_rows.append((f"2-DOF, {n:.0f} rpm, 4 mm", lab, f, nearest_member(f, lab["chatter_frequencies_hz"])))
+    near = [r for r in freq_rows if "4 mm" not in r[0]]
+    deep = [r for r in freq_rows if "4 mm" in r[0]]
+    dev = max(abs(f - g) for _, _, f, g in near)
+    rows.append(ValidationRow(
+        "Eq 9.20 / 9.21", "simulated chatter frequency vs nearest Floquet family member, 1.5 x lobe depth (Hz)",
+        "chatter at +-omega + n 2 pi/tau (Hopf) or pi/tau + n 2 pi/tau (period doubling)",
+        "; ".join(f"{lbl}: {f:.1f} vs {g:.1f} ({NAMES[lab['label']]})" for lbl, lab, f, g in near),
+        "within 1 Hz (spectral resolution 1 Hz over the last second)", "agrees" if dev <= 1.0 else "differs",
+        "Simulated frequency: largest non-tooth-harmonic peak of x over the last second (fly-over model)."))
+    ok = all(abs(f - g) < 0.25 * float(lbl.split(", ")[1].split()[0]) / 60.0 for lbl, _, f, g in deep)
+    rows.append(ValidationRow(
+        "Eq 9.20, Figure 9.9", "simulated chatter frequency at 4 mm (deep in the unstable zone) vs Floquet (Hz)",
+        "multiple chatter frequencies of the eq 9.20 family",
+        "; ".join(f"{lbl}: {f:.1f} vs {g:.1f}" for lbl, _, f, g in deep),
+        "same family member: closer than a quarter of the tooth-passing frequency",
+        "agrees" if ok else "differs",
+        "The fly-over limit cycle shifts the frequency of the linear (Floquet) solution by a few Hz."))
+    summary["chatter_frequencies"] = [{"case": lbl, "simulated_hz": f, "floquet_hz": g} for lbl, _, f, g in freq_rows]
+    # Figure 9.9 counterpart: family of the critical multiplier along the lobe, 2200-2500 rpm
+    sp = np.linspace(2200, 2500, 61)
+    lob = lobes(milling_model(spec), sp, 0.01, n_scan=16)
+    fam = lob.chatter_frequencies(k=range(0, 10)).values[:, 0, :]
+    fig, ax = plt.subplots(figsize=(7, 4))
+    T = lob.data["period_s"].values
+    for j in range(fam.shape[1]):
+        ax.plot(sp, fam[:, j], "b-", lw=0.8)
+        ax.plot(sp, 2 * j / T - fam[:, j], "b--", lw=0.6)  # the -omega branch of eq 9.20
+    sims = [(n, _chatter_freq(_sim(spec, n, 4e-3))) for n in np.arange(2225.0, 2501.0, 25.0)]
+    ax.plot([n for n, _ in sims], [f for _, f in sims], "ro", label="simulation, 4 mm (fly-over)")
+    ax.set_ylim(0, 400)
+    ax.set_xlabel("spindle speed (rpm)")
+    ax.set_ylabel("chatter frequency (Hz)")
+    ax.set_title("Figure 9.9 counterpart: eq 9.20 family at the stability boundary (lines)", fontsize=9)
+    ax.legend(fontsize=7)
+    rep.figure(fig, "Chatter frequencies versus speed: Floquet families of the boundary multiplier "
+               "(solid +omega, dashed -omega branch) and the dominant simulated frequency at 4 mm.",
+               save_to=out / "chapter9_chatter_frequencies.png")
+    plt.close(fig)
+
+
+def _indicators(rows, rep, out, summary, quick):
+    import matplotlib.pyplot as plt
+
+    from rotorlab.machining.milling_sim import floquet_label
+    from rotorlab.signal.indicators import hht, locus_image, stft_image
+    from rotorlab.signal.stft import add_noise
+
+    spec = _spec()
+    speeds = HHT_SPEEDS[1:5] if quick else HHT_SPEEDS
+    fig_h, ax_h = plt.subplots(2, (len(speeds) + 1) // 2, figsize=(13, 5.5), sharey=True)
+    fig_s, ax_s = plt.subplots(2, (len(speeds) + 1) // 2, figsize=(13, 5.5), sharey=True)
+    ranges = {}
+    for k, n in enumerate(speeds):
+        sim = _sim(spec, n, 4e-3)
+        t, x, _ = sim.sampled(2000.0, start_s=0.6)
+        h = hht(x, 2000.0, max_imf=5)
+        ranges[n] = h.frequency_range()
+        a = ax_h.ravel()[k]
+        h.plot(ax=a)
+        a.set_ylim(0, 400)
+        a.set_title(f"{n:.0f} rpm ({NAMES[floquet_label(spec, n, 4e-3)['label']]})", fontsize=8)
+        img = stft_image(x, 2000.0, size=128, fmax=500.0)
+        b = ax_s.ravel()[k]
+        b.imshow(img, origin="lower", aspect="auto", extent=(0.6, 2.0, 0, 500))
+        b.set_title(f"{n:.0f} rpm", fontsize=8)
+        b.set_xlabel("time (s)")
+    ax_s.ravel()[0].set_ylabel("frequency (Hz)")
+    rep.figure(fig_h, "Figure 9.10 counterpart: HHT instantaneous frequency of the dominant IMF, 4 mm.",
+               save_to=out / "chapter9_hht.png")
+    rep.figure(fig_s, "Figure 9.12 counterpart: STFT (2 kHz sampling, 0.2 s window, dB), 4 mm.",
+               save_to=out / "chapter9_stft.png")
+    plt.close(fig_h)
+    plt.close(fig_s)
+    lo, hi = ranges[2125.0]
+    rows.append(ValidationRow(
+        "Figure 9.10", "HHT instantaneous frequency at 2125 rpm, 4 mm (stable), 5-95 % range of the dominant IMF",
+        THESIS_HHT_2125, f"{lo:.0f}-{hi:.0f} Hz", "overlap with the thesis band",
+        "agrees" if lo < 150 and hi > 120 else "differs",
+        "Dominant IMF of x sampled at 2 kHz after 0.6 s (PyEMD EMD + Hilbert). Other speeds: "
+        + ", ".join(f"{n:.0f}: {a:.0f}-{b:.0f}" for n, (a, b) in ranges.items())))
+    summary["hht_range_hz"] = {f"{n:.0f}": list(v) for n, v in ranges.items()}
+    # effect of noise on the HHT (Figure 9.11): 2175 rpm (stable) vs 2225 rpm (chatter)
+    rng_n = np.random.default_rng(1)
+    noise = {}
+    for n in (2175.0, 2225.0):
+        _, x, _ = _sim(spec, n, 4e-3).sampled(2000.0, start_s=0.6)
+        for snr in (None, 20.0):
+            xx = x if snr is None else add_noise(x, snr, rng_n)
+            noise[(n, snr)] = hht(xx, 2000.0, max_imf=5).frequency_range()
+    txt = "; ".join(f"{'clean' if snr is None else '20 dB'} {n:.0f} rpm: {a:.0f}-{b:.0f} Hz"
+                    for (n, snr), (a, b) in noise.items())
+    rows.append(ValidationRow(
+        "Figure 9.11", "HHT instantaneous-frequency band (5-95 %), 2175 rpm (stable) vs 2225 rpm (chatter), clean and 20 dB",
+        "at 20 dB SNR chatter-free and chatter cases become hard to distinguish", txt, "qualitative",
+        "qualitative", "Dominant IMF; with noise the EMD puts the broadband noise into the first IMFs and the "
+        "band of the dominant IMF widens."))
+    summary["hht_noise_hz"] = {f"{n:.0f}_{'clean' if snr is None else int(snr)}": list(v) for (n, snr), v in noise.items()}
+    # tool loci, clean and at 20 dB (Figures 9.15 / 9.16)
+    fig, axes = plt.subplots(2, len(LOCUS_SPEEDS), figsize=(13, 6))
+    rng = np.random.default_rng(0)
+    verdicts = {}
+    for j, n in enumerate(LOCUS_SPEEDS):
+        sim = _sim(spec, n, 4e-3)
+        x, y = sim.per_revolution(100)
+        xs, ys = sim.per_revolution(1)
+        verdicts[n] = sim.summary()
+        for i, noisy in enumerate((False, True)):
+            xx, yy = (add_noise(x, 20.0, rng), add_noise(y, 20.0, rng)) if noisy else (x, y)
+            img = locus_image(xx, yy, xx[::100], yy[::100], size=96)
+            axes[i, j].imshow(img[0] + img[1], origin="lower", cmap="magma")
+            axes[i, j].set_title(f"{n:.0f} rpm{' , 20 dB' if noisy else ''}: {NAMES[verdicts[n]['verdict']]}",
+                                 fontsize=8)
+            axes[i, j].set_xticks([])
+            axes[i, j].set_yticks([])
+    rep.figure(fig, "Figures 9.15 / 9.16 counterpart: tool locus (100 samples per revolution, last "
+               "second) and once-per-revolution points, clean and with 20 dB noise.",
+               save_to=out / "chapter9_tool_locus.png")
+    plt.close(fig)
+    v = verdicts
+    rows.append(ValidationRow(
+        "Figure 9.15", "tool-locus type at 2075 / 2125 / 2175 / 2225 rpm, 4 mm",
+        "period two / chatter-free / chatter-free / Hopf",
+        " / ".join(f"{NAMES[v[n]['verdict']]} (spread {v[n]['once_per_rev_spread']:.3f}, P2 ratio "
+                   f"{v[n]['period_two_ratio']:.2f})" for n in LOCUS_SPEEDS),
+        "same class at each speed",
+        "agrees" if [v[n]["verdict"] for n in LOCUS_SPEEDS] == ["period_doubling", "stable", "stable", "hopf"]
+        else "differs",
+        "Our dominant multiplier at 2075 rpm is a complex pair (arg about 132 deg), a Hopf (quasi-periodic) "
+        "motion whose once-per-revolution points lie on a closed curve, not two points; the thesis's "
+        "period-two reading is not reproduced by eq 9.14 with these parameters."))
+
+
+def _cnn(rows, rep, out, summary, quick):
+    import matplotlib.pyplot as plt
+
+    from rotorlab.machining.milling_sim import LABELS
+    from rotorlab.ml.chatter_dataset import (
+        THESIS_DEPTHS_M,
+        THESIS_SPEEDS_RPM,
+        dataset_arrays,
+        simulate_dataset,
+    )
+
+    depths = THESIS_DEPTHS_M[::2] if quick else THESIS_DEPTHS_M
+    speeds = THESIS_SPEEDS_RPM[::2] if quick else THESIS_SPEEDS_RPM
+    t0 = time.perf_counter()
+    ds = simulate_dataset(depths, speeds, size=32 if quick else 64, random_state=0,
+                          store_dir=out / "chapter9_dataset_store", workers=2)
+    t_data = time.perf_counter() - t0
+    y_all = dataset_arrays(ds, "locus")[1]
+    verdict = np.asarray(ds["verdict"].values, int).reshape(-1)
+    counts = np.bincount(y_all, minlength=3)
+    summary["dataset"] = {"n_points": int(y_all.size), "class_counts": dict(zip(LABELS, counts.tolist(), strict=True)),
+                          "simulated_verdict_agrees_with_floquet": float(np.mean(verdict == y_all)),
+                          "wall_s": t_data}
+    rows.append(ValidationRow(
+        "Figure 9.18", "training grid: points and Floquet classes (stable / period doubling / Hopf)",
+        "12 x 20 = 240 points, 3 classes", f"{y_all.size} points: {counts[0]} / {counts[1]} / {counts[2]}; "
+        f"simulated once-per-rev verdict = Floquet class for {100 * np.mean(verdict == y_all):.0f} %",
+        "same grid", "qualitative" if quick else ("agrees" if y_all.size == 240 else "differs"),
+        "Quick run: 6 x 10 grid." if quick else
+        "Classes are unbalanced (the thesis's tables hold about 100 per class, so it must have augmented "
+        "or chosen points); near-boundary points (|mu| ~ 1) look alike for 2 s."))
+    try:
+        from rotorlab.ml.cnn import ChatterCNN, confusion_matrix, require_torch
+
+        require_torch()
+    except Exception:  # noqa: BLE001 - torch is optional
+        for kind in ("stft", "locus"):
+            rows.append(ValidationRow("Table 9.1" if kind == "stft" else "Table 9.2",
+                                      f"CNN overall accuracy, {kind} images, 20 dB", THESIS_CNN[kind],
+                                      "not run: torch not installed", "-", "qualitative",
+                                      'install the optional extra: pip install -c constraints.txt -e ".[ml]"'))
+        return
+    rng = np.random.default_rng(0)
+    k_folds = 4
+    fold = np.zeros(y_all.size, int)
+    for c in range(3):  # stratified folds by grid point: every point is held out once
+        idx = rng.permutation(np.flatnonzero(y_all == c))
+        fold[idx] = np.arange(idx.size) % k_folds
+    run_folds = [0] if quick else list(range(k_folds))
+    modulus = np.asarray(ds["modulus"].values, float).reshape(-1)
+    far = np.abs(modulus - 1.0) > 0.02
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    acc = {}
+    for ax, kind in zip(axes, ("stft", "locus"), strict=True):
+        X, y, _, _ = dataset_arrays(ds, kind)
+        pred = np.full(y.size, -1)
+        fold_acc, t_fit, train_acc = [], 0.0, []
+        for f in run_folds:
+            te = fold == f
+            t1 = time.perf_counter()
+            clf = ChatterCNN(epochs=12 if quick else 30, random_state=f).fit(X[~te], y[~te])
+            t_fit += time.perf_counter() - t1
+            pred[te] = clf.predict(X[te])
+            fold_acc.append(float(np.mean(pred[te] == y[te])))
+            train_acc.append(clf.score(X[~te], y[~te]))
+        held = pred >= 0
+        C = confusion_matrix(y[held], pred[held], [0, 1, 2])
+        a = float(np.mean(pred[held] == y[held]))
+        a_far = float(np.mean(pred[held & far] == y[held & far])) if np.any(held & far) else float("nan")
+        recall = [float(C[i, i] / C[i].sum()) if C[i].sum() else float("nan") for i in range(3)]
+        acc[kind] = {"test_accuracy": a, "fold_accuracy": fold_acc, "train_accuracy": float(np.mean(train_acc)),
+                     "recall": recall, "confusion": C.tolist(), "fit_s": t_fit, "n_test": int(held.sum()),
+                     "accuracy_away_from_boundary": a_far, "n_away": int(np.sum(held & far))}
+        ax.imshow(C, cmap="Blues")
+        for i in range(3):
+            for j in range(3):
+                ax.text(j, i, str(C[i, j]), ha="center", va="center")
+        ax.set_xticks(range(3), [NAMES[v] for v in LABELS], fontsize=7)
+        ax.set_yticks(range(3), [NAMES[v] for v in LABELS], fontsize=7)
+        ax.set_xlabel("predicted")
+        ax.set_ylabel("Floquet class")
+        ax.set_title(f"{kind}: held-out accuracy {100 * a:.1f} %", fontsize=9)
+    rep.figure(fig, "Tables 9.1 / 9.2 counterpart: confusion matrices of the held-out predictions "
+               f"({'one fold' if quick else f'{k_folds}-fold stratified cross-validation'}, 20 dB SNR).",
+               save_to=out / "chapter9_confusion.png")
+    plt.close(fig)
+    split = "1 of 4 stratified folds" if quick else "4-fold stratified cross-validation, each point held out once"
+    for kind in ("stft", "locus"):
+        r = acc[kind]
+        thesis_acc = 80.0 if kind == "stft" else 98.3
+        rows.append(ValidationRow(
+            "Table 9.1" if kind == "stft" else "Table 9.2", f"CNN overall accuracy, {kind} images, 20 dB SNR",
+            THESIS_CNN[kind],
+            f"{100 * r['test_accuracy']:.1f} % on {r['n_test']} held-out points ({split}; folds "
+            f"{', '.join(f'{100 * v:.0f}' for v in r['fold_accuracy'])} %; train {100 * r['train_accuracy']:.0f} %; "
+            f"recall stable/PD/Hopf {', '.join(f'{100 * v:.0f}' for v in r['recall'])} %; "
+            f"{100 * r['accuracy_away_from_boundary']:.1f} % on the {r['n_away']} points with | |mu| - 1 | > 0.02)",
+            "within 10 points of the thesis", "agrees" if abs(100 * r["test_accuracy"] - thesis_acc) <= 10 else "differs",
+            "A 3-block CNN on 64 x 64 images (thesis: 5 blocks on 227 x 227); labels are Floquet classes, and "
+            "points within a few % of the boundary are not separable from 2 s of signal; period doubling "
+            "has only 13 points. The thesis does not say whether its accuracy is on held-out images (its "
+            "tables count 300-301 images for 240 points)."))
+    gap = 100 * (acc["locus"]["test_accuracy"] - acc["stft"]["test_accuracy"])
+    rows.append(ValidationRow(
+        "Tables 9.1 / 9.2, section 9.8", "tool-locus minus STFT accuracy (percentage points)",
+        "+18 (98.3 vs 80 %): the two-sensor locus is far more tolerant to noise",
+        f"{gap:+.1f}", "qualitative: locus clearly better (> +5)", "agrees" if gap > 5 else "differs",
+        "With the same network, grid and labels both images reach about the same accuracy; the errors are "
+        "the near-boundary and period-doubling points, which neither image separates in 2 s."))
+    summary["cnn"] = acc
+
+
+def _regulation(rows, rep, out, summary, quick):
+    from rotorlab.machining.speed_regulation import regulate_speed
+
+    res = {}
+    for n in ((2225.0,) if quick else (2225.0, 2075.0)):
+        r = regulate_speed(_spec(), n, 4e-3, n_speeds=121 if quick else 241)
+        res[n] = r.summary()
+        if n == 2225.0:
+            ax = r.plot()
+            rep.figure(ax[0].figure, "Spindle-speed regulation at 4 mm: lobes, detected chatter and the "
+                       "new speed (left); x before and after (right).", save_to=out / "chapter9_regulation.png")
+            import matplotlib.pyplot as plt
+
+            plt.close(ax[0].figure)
+    ok = all(v.get("suppressed", False) for v in res.values())
+    rows.append(ValidationRow(
+        "Section 9.8 / ref. 11", "spindle-speed regulation from chatter at 4 mm",
+        "the process is moved from chatter into a stable zone",
+        "; ".join(f"{n:.0f} rpm ({NAMES[v['verdict_before']]}, {v['ptp_before_um']:.0f} um) -> {v['new_speed_rpm']:.0f} rpm "
+                  f"({NAMES[v.get('verdict_after', 'stable')]}, {v.get('ptp_after_um', float('nan')):.0f} um)"
+                  for n, v in res.items()),
+        "chatter gone in the verification simulation", "agrees" if ok else "differs",
+        "Nearest lobe pocket stable at 1.1 x the depth; inside it the speed of least simulated vibration."))
+    summary["regulation"] = {f"{n:.0f}": v for n, v in res.items()}
+
+
+def _timing(rows, summary):
+    from rotorlab.machining.milling_sim import simulate_milling
+
+    spec = _spec()
+    simulate_milling(spec, 2125.0, 4e-3, duration_s=0.1)
+    t = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        simulate_milling(spec, 2125.0, 4e-3, duration_s=2.0)
+        t.append(time.perf_counter() - t0)
+    best = min(t)
+    summary["sim_2s_ms"] = 1e3 * best
+    rows.append(ValidationRow(
+        "NOTES.md", "compiled 2 s simulation at ~20 kHz (ms)", "about 2 ms (NOTES.md, not the thesis)",
+        f"{1e3 * best:.1f} ms (best of 5, 2125 rpm: {int(round(2.0 / (60 / 2125 / 600)))} RK4 steps)",
+        "same order", "agrees" if best < 0.05 else "differs",
+        "Shared 2-core machine; includes the xarray result assembly."))
+
+
+def run(outdir: str | Path, *, quick: bool = False) -> CaseOutput:
+    """Run the chapter-9 time-domain case study, writing data and figures into ``outdir``.
+
+    Parameters
+    ----------
+    outdir : path
+        Directory for data files and figures (created).
+    quick : bool
+        Fewer speeds, a 6 x 10 dataset with 32 x 32 images and shorter training.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    rows: list[ValidationRow] = []
+    summary: dict = {"quick": bool(quick)}
+    rep = Report("Chapter 9 — milling chatter: simulation, indicators, CNN detection, speed regulation")
+    rep.section("Time-domain simulation at 4 mm", "Fly-over model (eq 9.6-9.13, chip along the radial "
+                "direction), RK4 at about 20 kHz, 2 s; labels from the Floquet multipliers of eq 9.14.")
+    t0 = time.perf_counter()
+    _four_mm(rows, rep, out, summary)
+    freq_rows = _types_3300_3650(rows, summary)
+    rep.section("Chatter frequencies")
+    _frequencies(rows, rep, out, summary, freq_rows)
+    rep.section("Chatter indicators")
+    _indicators(rows, rep, out, summary, quick)
+    rep.section("CNN chatter detection")
+    _cnn(rows, rep, out, summary, quick)
+    rep.section("Spindle-speed regulation")
+    _regulation(rows, rep, out, summary, quick)
+    _timing(rows, summary)
+    summary["wall_s"] = time.perf_counter() - t0
+    rep.section("Validation table")
+    rep.table([r.__dict__ for r in rows])
+    return CaseOutput("chapter9", rows, rep, summary)
