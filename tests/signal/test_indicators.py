@@ -30,6 +30,23 @@ def test_hht_sum_of_tones_separates_frequencies():
     assert min(abs(np.array(f_imf) - 25.0)) < 2.0
 
 
+def test_hht_band_weighted_by_energy_ignores_near_zero_amplitude():
+    # Reference: a 140 Hz tone whose amplitude drops to nearly zero for 30 % of the record, in
+    # weak noise: where it vanishes the Hilbert phase is noise (frequencies far off, even
+    # negative); the energy-weighted band stays at 140 Hz, the plain percentiles need not.
+    rng = np.random.default_rng(3)
+    t = np.arange(0, 2.0, 1 / FS)
+    env = np.where((t > 0.7) & (t < 1.3), 1e-3, 1.0)
+    x = env * np.sin(2 * np.pi * 140 * t) + 2e-3 * rng.standard_normal(t.size)
+    r = hht(x, FS, max_imf=3)
+    k = int(np.argmin([abs(np.median(r.data["frequency_hz"].values[i][200:-200]) - 140)
+                       for i in range(r.data.sizes["imf"])]))
+    lo, hi = r.frequency_range(imf=k)
+    assert 130 < lo and hi < 150
+    lo_u, hi_u = r.frequency_range(imf=k, weighted=False)
+    assert hi_u - lo_u > 5 * (hi - lo)  # here: about -120 to 670 Hz against 139-141 Hz
+
+
 def test_hht_chirp_instantaneous_frequency():
     # f(t) = 100 + 25 t Hz: instantaneous frequency follows the analytic law
     t = np.arange(0, 2.0, 1 / FS)

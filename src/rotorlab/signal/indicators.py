@@ -245,16 +245,30 @@ class HHTResult(Result):
         a = self.data["amplitude"].values
         return int(np.argmax(np.sum(a**2, axis=1)))
 
-    def frequency_range(self, q=(5.0, 95.0), imf: int | None = None) -> tuple[float, float]:
+    def frequency_range(self, q=(5.0, 95.0), imf: int | None = None,
+                        weighted: bool = True) -> tuple[float, float]:
         """Percentiles ``q`` (%) of the instantaneous frequency (Hz) of one IMF (default dominant).
 
-        The first and last 5 % of the record are dropped (Hilbert end effects).
+        The first and last 5 % of the record are dropped (Hilbert end effects). With
+        ``weighted`` the percentiles weight each sample by its instantaneous energy
+        (amplitude squared), so the moments where the IMF nearly vanishes -- where noise
+        makes the Hilbert phase run backwards (negative frequencies) -- do not set the band.
         """
         k = self.dominant() if imf is None else int(imf)
         f = self.data["frequency_hz"].values[k]
         n = f.size
         core = f[n // 20: n - n // 20]
-        lo, hi = np.percentile(core, q)
+        if not weighted:
+            lo, hi = np.percentile(core, q)
+            return float(lo), float(hi)
+        w = self.data["amplitude"].values[k][n // 20: n - n // 20] ** 2
+        order = np.argsort(core)
+        cw = np.cumsum(w[order])
+        if cw[-1] <= 0:
+            lo, hi = np.percentile(core, q)
+            return float(lo), float(hi)
+        cw = (cw - 0.5 * w[order]) / cw[-1] * 100.0
+        lo, hi = np.interp(q, cw, core[order])
         return float(lo), float(hi)
 
     def summary(self) -> dict[str, Any]:
