@@ -62,7 +62,7 @@ def _regime_rows(rows, report, outdir: Path, quick: bool) -> dict:
 
     from rotorlab.diagnosis.regime_map import CHAPTER4_CASES, chapter4_cases
     from rotorlab.diagnosis.regimes import ABBREVIATIONS, RegimeClassifier
-    from rotorlab.diagnosis.sweep_points import merge_config, simulate_steady
+    from rotorlab.diagnosis.sweep_points import simulate_steady
 
     base = {"simulation": {"settle_s": 1.5 if quick else 2.5}}
     ids, ds = chapter4_cases(store_dir=outdir / "store_cases", base=base, workers=2)
@@ -122,10 +122,7 @@ def _regime_rows(rows, report, outdir: Path, quick: bool) -> dict:
                         "horizontal_61Hz") if c in out]
     over = dict((c[0], c[2]) for c in CHAPTER4_CASES)
     for k, cid in enumerate(show):
-        cfg = merge_config(base)
-        for path, v in over[cid].items():
-            tab, key = path.split(".")
-            cfg[tab][key] = v
+        cfg = _case_config(base, over[cid])
         t, x, y, _, rub = simulate_steady(cfg)
         res = RegimeClassifier().classify(t, x, y, cfg["simulation"]["speed_hz"],
                                           rub.clearance if rub else None)
@@ -137,15 +134,23 @@ def _regime_rows(rows, report, outdir: Path, quick: bool) -> dict:
     return out
 
 
-def _other_reading_label(base: dict, over: dict) -> str:
-    """Regime label of a crack case with the crack read as a stiffness ratio (dk_zeta/k)."""
-    from rotorlab.diagnosis.regimes import ABBREVIATIONS
-    from rotorlab.diagnosis.sweep_points import merge_config, regime_point
+def _case_config(base: dict, over: dict) -> dict:
+    """The steady-state config of a chapter-4 case: ``base`` merged, then its dotted overrides."""
+    from rotorlab.diagnosis.sweep_points import merge_config
 
     cfg = merge_config(base)
     for path, v in over.items():
         tab, key = path.split(".")
         cfg[tab][key] = v
+    return cfg
+
+
+def _other_reading_label(base: dict, over: dict) -> str:
+    """Regime label of a crack case with the crack read as a stiffness ratio (dk_zeta/k)."""
+    from rotorlab.diagnosis.regimes import ABBREVIATIONS
+    from rotorlab.diagnosis.sweep_points import regime_point
+
+    cfg = _case_config(base, over)
     cfg["crack"]["law"] = "stiffness_ratio"
     r = regime_point(cfg)
     lab = r.get("label")

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from rotorlab.cases.base import CaseOutput, ValidationRow
+from rotorlab.cases.base import CaseOutput, ValidationRow, thesis_value
 from rotorlab.data import path as data_path
 from rotorlab.report import Report
 
@@ -32,10 +32,10 @@ THESIS_BANDS = {"P-PI": "0-40 Hz and > 220 Hz", "LSDP low": "0-35 Hz and > 220 H
                 "hybrid": "0-55 Hz and > 220 Hz"}
 THESIS_HIGH_GAIN = "0-70 Hz; amplified 240-375 Hz; reduced only above 375 Hz"
 THESIS_CROSSOVER = "P-PI and LSDP 40-230 Hz; hybrid 75-230 Hz"
-THESIS_ABRUPT_UM = (115.0, 73.0)
-THESIS_TRAVEL_UM = (66.0, 43.0)
-THESIS_TORQUE_RATIO = 4.0
-THESIS_UNSTABLE_START_MM = 350.0
+THESIS_ABRUPT_UM = tuple(thesis_value("chapter6.abrupt_max_error_um"))
+THESIS_TRAVEL_UM = tuple(thesis_value("chapter6.travel_max_error_um"))
+THESIS_TORQUE_RATIO = thesis_value("chapter6.high_gain_torque_ratio")
+THESIS_UNSTABLE_START_MM = thesis_value("chapter6.unstable_start_mm")
 
 
 def config_path() -> Path:

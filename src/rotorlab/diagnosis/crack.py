@@ -580,7 +580,9 @@ def crossing_features(time_s, speed_hz, x, regions: RunupRegions, *, x_other=Non
             if i >= len(regions.criticals_hz):
                 out[name] = 0.0
                 continue
-            tc = _first_time_reaching(t, sp, regions.criticals_hz[i] / k)
+            tc = regions.crossings_s.get(f"k{k}_c{i + 1}")
+            if tc is None:  # regions built by hand without crossings
+                tc = _first_time_reaching(t, sp, regions.criticals_hz[i] / k)
             if tc is None:
                 out[name] = 0.0
                 continue
