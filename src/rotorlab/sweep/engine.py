@@ -88,8 +88,14 @@ def limit_worker_threads() -> None:
     # necessarily its limits (the parent may have restored them since), so key them by pid.
     if _THREADS_LIMITED != os.getpid():
         for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
-                    "NUMBA_NUM_THREADS", "VECLIB_MAXIMUM_THREADS"):
+                    "VECLIB_MAXIMUM_THREADS"):
             os.environ[var] = "1"  # for libraries loaded later in this process
+        # NUMBA_NUM_THREADS only before numba is imported: numba re-reads the environment at
+        # every compilation and raises if the value differs from the one its thread pool was
+        # launched with (issue 16: every point failed on a cold numba cache). Once numba is
+        # loaded, set_num_threads below limits it instead.
+        if "numba" not in sys.modules:
+            os.environ["NUMBA_NUM_THREADS"] = "1"
         _THREADS_LIMITED = os.getpid()
     # Every call (once per batch, about 1 ms): a library loaded since the last call, or a
     # context manager in the task that restored its own limits, may have more threads again.
