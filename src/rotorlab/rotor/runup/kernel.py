@@ -202,63 +202,16 @@ def _initial_step(t, y, f0, P, gain, rtol, atol, hmax, direction_len):
 
 
 @nb.njit(cache=True)
-def integrate(t0, y0, t_out, out_idx, stops, stop_gain, P, rtol, atol, h_first, hmax,
-              max_steps, fixed_h, y_limit, A, B, Cn, D, E3, E5):
-    """Integrate from ``t0`` to ``stops[-1]`` with output at the sorted times ``t_out``.
+def _begin(t0, y, f0, t_out, out_idx, stops, stop_gain, P, rtol, atol, h_first, hmax, fixed_h,
+           Y, fs, iw):
+    """Start a run: outputs at ``t0``, first stop, first stage and first step (state in place).
 
-    Parameters
-    ----------
-    t0 : float
-        Start time (s).
-    y0 : ndarray of shape (n_state,)
-        Initial state.
-    t_out : ndarray of shape (n_out,)
-        Output times (s), sorted, within ``[t0, stops[-1]]``.
-    out_idx : ndarray of int, shape (n_sel,)
-        State components to output.
-    stops : ndarray of shape (n_stop,)
-        Times the steps must not cross (s), sorted, the last one the end time.
-    stop_gain : ndarray of shape (n_stop,)
-        Controller gain multiplier on the segment ending at ``stops[k]``.
-    P : tuple
-        Right-hand-side parameters.
-    rtol : float
-        Relative tolerance (-).
-    atol : ndarray of shape (n_state,)
-        Absolute tolerances (state units).
-    h_first, hmax : float
-        First step (0: automatic) and maximum step (s).
-    max_steps : int
-        Maximum number of steps (accepted + rejected).
-    fixed_h : float
-        If > 0, take fixed steps of this size without error control (s).
-    y_limit : float
-        Divergence limit on ``max |y|``.
-    A, B, Cn, D, E3, E5 : ndarray
-        DOP853 tables.
-
-    Returns
-    -------
-    (Y, y_end, status, n_accepted, n_rejected, n_fev)
-        ``Y`` of shape (n_out, n_sel).
+    ``y`` holds the initial state on entry. ``fs = [t, h]`` and ``iw = [kstop, jout, n_acc,
+    n_rej, nfev, done]`` are written; ``done = 1`` when there is nothing to integrate.
     """
-    n = y0.shape[0]
     nsel = out_idx.shape[0]
     nout = t_out.shape[0]
-    Y = np.full((nout, nsel), np.nan)
-    K = np.empty((N_EXT, n))
-    y = y0.copy()
-    y_new = np.empty(n)
-    ytmp = np.empty(n)
-    scale = np.empty(n)
-    err5 = np.empty(n)
-    err3 = np.empty(n)
-    t = t0
-    n_acc = 0
-    n_rej = 0
-    nfev = 0
     jout = 0
-    # outputs at the start time
     while jout < nout and t_out[jout] <= t0:
         for k in range(nsel):
             Y[jout, k] = y[out_idx[k]]
@@ -266,19 +219,65 @@ def integrate(t0, y0, t_out, out_idx, stops, stop_gain, P, rtol, atol, h_first, 
     kstop = 0
     while kstop < stops.shape[0] and stops[kstop] <= t0:
         kstop += 1
+    iw[0] = kstop
+    iw[1] = jout
+    iw[2] = 0
+    iw[3] = 0
+    iw[4] = 0
+    iw[5] = 0
+    fs[0] = t0
+    fs[1] = 0.0
     if kstop >= stops.shape[0]:
-        return Y, y, 0, 0, 0, 0
+        iw[5] = 1
+        return
     gain = stop_gain[kstop]
-    f0 = np.empty(n)
-    rhs_nb(t, y, P, gain, f0)
-    nfev += 1
+    rhs_nb(t0, y, P, gain, f0)
+    nfev = 1
     if fixed_h > 0:
         h = fixed_h
     elif h_first > 0:
         h = h_first
     else:
-        h = _initial_step(t, y, f0, P, gain, rtol, atol, hmax, stops[kstop] - t)
+        h = _initial_step(t0, y, f0, P, gain, rtol, atol, hmax, stops[kstop] - t0)
         nfev += 1
+    fs[1] = h
+    iw[4] = nfev
+
+
+@nb.njit(cache=True)
+def _advance(y, f0, t_out, out_idx, stops, stop_gain, P, rtol, atol, hmax, max_steps, fixed_h,
+             y_limit, A, B, Cn, D, E3, E5, Y, fs, iw, pause_at):
+    """Continue a run started by :func:`_begin` until the end, a failure or a pause.
+
+    The whole integrator state lives in ``y``, ``f0``, ``fs`` and ``iw`` (updated in place) and
+    the outputs in ``Y``, so a paused run continues exactly where it stopped: pausing changes
+    no step. The run pauses after the first accepted step with ``n_acc + n_rej >= pause_at``.
+
+    Returns
+    -------
+    int
+        0 finished, 1-4 failure (see :data:`STATUS_MESSAGES`), 5 paused.
+    """
+    if iw[5] == 1:
+        return 0
+    n = y.shape[0]
+    nsel = out_idx.shape[0]
+    nout = t_out.shape[0]
+    K = np.empty((N_EXT, n))
+    y_new = np.empty(n)
+    ytmp = np.empty(n)
+    scale = np.empty(n)
+    err5 = np.empty(n)
+    err3 = np.empty(n)
+    F = np.empty(7)
+    t = fs[0]
+    h = fs[1]
+    kstop = iw[0]
+    jout = iw[1]
+    n_acc = iw[2]
+    n_rej = iw[3]
+    nfev = iw[4]
+    gain = stop_gain[kstop]
     rejected = False
     status = 0
     eps = 2.220446049250313e-16
@@ -372,7 +371,6 @@ def integrate(t0, y0, t_out, out_idx, stops, stop_gain, P, rtol, atol, h_first, 
                 for k in range(nsel):
                     i = out_idx[k]
                     dyk = y_new[i] - y[i]
-                    F = np.empty(7)
                     F[0] = dyk
                     F[1] = h_use * K[0, i] - dyk
                     F[2] = 2.0 * dyk - h_use * (K[N_STAGES, i] + K[0, i])
@@ -412,11 +410,78 @@ def integrate(t0, y0, t_out, out_idx, stops, stop_gain, P, rtol, atol, h_first, 
         if hit:
             kstop += 1
             if kstop >= stops.shape[0]:
+                iw[5] = 1
                 break
             gain = stop_gain[kstop]
             rhs_nb(t, y, P, gain, f0)  # the right-hand side may jump at a stop
             nfev += 1
-    return Y, y, status, n_acc, n_rej, nfev
+        if n_acc + n_rej >= pause_at:
+            status = 5
+            break
+    fs[0] = t
+    fs[1] = h
+    iw[0] = kstop
+    iw[1] = jout
+    iw[2] = n_acc
+    iw[3] = n_rej
+    iw[4] = nfev
+    return status
+
+
+@nb.njit(cache=True)
+def integrate(t0, y0, t_out, out_idx, stops, stop_gain, P, rtol, atol, h_first, hmax,
+              max_steps, fixed_h, y_limit, A, B, Cn, D, E3, E5):
+    """Integrate from ``t0`` to ``stops[-1]`` with output at the sorted times ``t_out``.
+
+    One uninterrupted call of :func:`_begin` and :func:`_advance`; :func:`run` with
+    ``chunk_steps`` runs the same steps in pieces.
+
+    Parameters
+    ----------
+    t0 : float
+        Start time (s).
+    y0 : ndarray of shape (n_state,)
+        Initial state.
+    t_out : ndarray of shape (n_out,)
+        Output times (s), sorted, within ``[t0, stops[-1]]``.
+    out_idx : ndarray of int, shape (n_sel,)
+        State components to output.
+    stops : ndarray of shape (n_stop,)
+        Times the steps must not cross (s), sorted, the last one the end time.
+    stop_gain : ndarray of shape (n_stop,)
+        Controller gain multiplier on the segment ending at ``stops[k]``.
+    P : tuple
+        Right-hand-side parameters.
+    rtol : float
+        Relative tolerance (-).
+    atol : ndarray of shape (n_state,)
+        Absolute tolerances (state units).
+    h_first, hmax : float
+        First step (0: automatic) and maximum step (s).
+    max_steps : int
+        Maximum number of steps (accepted + rejected).
+    fixed_h : float
+        If > 0, take fixed steps of this size without error control (s).
+    y_limit : float
+        Divergence limit on ``max |y|``.
+    A, B, Cn, D, E3, E5 : ndarray
+        DOP853 tables.
+
+    Returns
+    -------
+    (Y, y_end, status, n_accepted, n_rejected, n_fev)
+        ``Y`` of shape (n_out, n_sel).
+    """
+    Y = np.full((t_out.shape[0], out_idx.shape[0]), np.nan)
+    y = y0.copy()
+    f0 = np.empty(y.shape[0])
+    fs = np.zeros(2)
+    iw = np.zeros(6, np.int64)
+    _begin(t0, y, f0, t_out, out_idx, stops, stop_gain, P, rtol, atol, h_first, hmax, fixed_h,
+           Y, fs, iw)
+    status = _advance(y, f0, t_out, out_idx, stops, stop_gain, P, rtol, atol, hmax, max_steps,
+                      fixed_h, y_limit, A, B, Cn, D, E3, E5, Y, fs, iw, max_steps + 1)
+    return Y, y, status, iw[2], iw[3], iw[4]
 
 
 def empty_params(n: int):
@@ -463,17 +528,64 @@ def pack(M, C, G, K, gravity, profile_tables, parts: dict):
 
 
 def run(P, t0, y0, t_out, out_idx, stops, stop_gain, *, rtol=1e-9, atol=1e-12, h_first=0.0,
-        hmax=np.inf, max_steps=10_000_000, fixed_h=0.0, y_limit=1e3):
-    """Call :func:`integrate` with the DOP853 tables (plain-array convenience wrapper)."""
+        hmax=np.inf, max_steps=10_000_000, fixed_h=0.0, y_limit=1e3, chunk_steps=0,
+        between=None):
+    """Call the DOP853 kernel with its tables (plain-array convenience wrapper).
+
+    Parameters
+    ----------
+    P, t0, y0, t_out, out_idx, stops, stop_gain, rtol, atol, h_first, hmax, max_steps, \
+fixed_h, y_limit
+        As in :func:`integrate` (times in s).
+    chunk_steps : int
+        If > 0, run the compiled loop in pieces of about this many steps (first piece; later
+        pieces are sized to take about 0.2 s of wall time) and return to Python between them.
+        The integrator state is carried over exactly: the result is bit-for-bit the one of a
+        single call.
+    between : callable, optional
+        ``between(t, n_accepted)`` called between pieces (t in s); it may raise (e.g.
+        ``KeyboardInterrupt`` for a Ctrl-C noticed there) to stop the run. Implies chunking.
+
+    Returns
+    -------
+    (Y, y_end, status, n_accepted, n_rejected, n_fev)
+        As :func:`integrate`.
+    """
     n = y0.shape[0]
     atol_a = np.broadcast_to(np.asarray(atol, dtype=float), (n,)).copy()
-    return integrate(float(t0), np.ascontiguousarray(y0, dtype=np.float64),
-                     np.ascontiguousarray(t_out, dtype=np.float64),
-                     np.ascontiguousarray(out_idx, dtype=np.int64),
-                     np.ascontiguousarray(stops, dtype=np.float64),
-                     np.ascontiguousarray(stop_gain, dtype=np.float64), P, float(rtol), atol_a,
-                     float(h_first), float(hmax), int(max_steps), float(fixed_h), float(y_limit),
-                     A_TAB, B_TAB, C_TAB, D_TAB, E3_TAB, E5_TAB)
+    y = np.array(y0, dtype=np.float64)  # a contiguous copy: the kernel updates it in place
+    t_out = np.ascontiguousarray(t_out, dtype=np.float64)
+    out_idx = np.ascontiguousarray(out_idx, dtype=np.int64)
+    stops = np.ascontiguousarray(stops, dtype=np.float64)
+    stop_gain = np.ascontiguousarray(stop_gain, dtype=np.float64)
+    args = (P, float(rtol), atol_a)
+    if chunk_steps <= 0 and between is None:
+        return integrate(float(t0), y, t_out, out_idx, stops, stop_gain, *args, float(h_first),
+                         float(hmax), int(max_steps), float(fixed_h), float(y_limit),
+                         A_TAB, B_TAB, C_TAB, D_TAB, E3_TAB, E5_TAB)
+    import time
+
+    Y = np.full((t_out.shape[0], out_idx.shape[0]), np.nan)
+    f0 = np.empty(n)
+    fs = np.zeros(2)
+    iw = np.zeros(6, np.int64)
+    _begin(float(t0), y, f0, t_out, out_idx, stops, stop_gain, *args, float(h_first),
+           float(hmax), float(fixed_h), Y, fs, iw)
+    piece = int(chunk_steps) if chunk_steps > 0 else 2000
+    while True:
+        w0 = time.perf_counter()
+        done = int(iw[2] + iw[3])
+        status = _advance(y, f0, t_out, out_idx, stops, stop_gain, *args, float(hmax),
+                          int(max_steps), float(fixed_h), float(y_limit), A_TAB, B_TAB, C_TAB,
+                          D_TAB, E3_TAB, E5_TAB, Y, fs, iw, done + piece)
+        if status != 5:
+            break
+        if between is not None:
+            between(float(fs[0]), int(iw[2]))
+        wall = time.perf_counter() - w0
+        # aim at ~0.2 s per piece: responsive to Ctrl-C, negligible overhead
+        piece = int(min(max(piece * min(4.0, 0.2 / max(wall, 1e-6)), 100), 10_000_000))
+    return Y, y, status, int(iw[2]), int(iw[3]), int(iw[4])
 
 
 def rhs_python(P, t, y, gain=1.0):

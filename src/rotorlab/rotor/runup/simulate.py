@@ -28,6 +28,7 @@ from rotorlab.core.errors import (
     UnstableError,
     message,
 )
+from rotorlab.core.interrupt import deferred_sigint
 from rotorlab.core.result import Result, jsonable
 from rotorlab.core.spec import Spec, Unit
 from rotorlab.rotor.bearing import BallBearingSpec
@@ -317,7 +318,8 @@ def simulate_runup(model, spec: RunupSpec, *, bearing: BallBearingSpec | None = 
     external : ExternalForce, optional
         Sampled external forces.
     progress : bool
-        Show a progress bar (the run is split into 50 chunks).
+        Show a progress bar of the simulated time on stderr (the result does not depend on
+        it).
     rub : RubSpec or list of RubSpec, optional
         Rotor-stator rub(s) (:mod:`rotorlab.rotor.rub`, eq 4.3-4.14). The result then also
         holds the velocities of the output stations and the normal force of each rub.
@@ -390,8 +392,6 @@ def simulate_runup(model, spec: RunupSpec, *, bearing: BallBearingSpec | None = 
     sched_t = np.array([t for t, _ in stops_extra] or [0.0])
     sched_g = np.array([g for _, g in stops_extra] or [1.0])
     cand = set(float(t) for t in tabs[0] if 0 < t < t_end) | set(float(t) for t in sched_t if 0 < t < t_end)
-    if progress:
-        cand |= {float(x) for x in np.linspace(0, t_end, 51)[1:-1]}
     stops = np.array(sorted(cand) + [t_end])
     # gain on the segment ending at stops[k] = schedule value in force at its start
     seg_start = np.concatenate([[0.0], stops[:-1]])
@@ -422,32 +422,28 @@ def simulate_runup(model, spec: RunupSpec, *, bearing: BallBearingSpec | None = 
     t_out = np.minimum(np.arange(n_samp) / spec.sample_rate_hz, t_end)
 
     t_int = _time.perf_counter()
+    bar = None
     if progress:
         from tqdm import tqdm
 
-        Y = np.full((n_samp, out_idx.size), np.nan)
-        y = y0
-        t = 0.0
-        tot = np.zeros(3, np.int64)
-        status = 0
-        for k in tqdm(range(stops.size), desc="run-up", unit="chunk"):
-            sel = (t_out > t) if k else (t_out >= 0)
-            sel &= t_out <= stops[k]
-            Yk, y, status, na, nr, nf = _k.run(P, t, y, t_out[sel], out_idx, stops[k:k + 1],
-                                               stop_gain[k:k + 1], rtol=spec.rtol, atol=spec.atol,
-                                               max_steps=spec.max_steps - int(tot[0] + tot[1]),
-                                               y_limit=spec.divergence_limit)
-            Y[sel] = Yk
-            tot += (na, nr, nf)
-            t = float(stops[k])
-            if status:
-                break
-        n_acc, n_rej, nfev = (int(v) for v in tot)
-    else:
-        Y, y, status, n_acc, n_rej, nfev = _k.run(P, 0.0, y0, t_out, out_idx, stops, stop_gain,
-                                                  rtol=spec.rtol, atol=spec.atol,
-                                                  max_steps=spec.max_steps,
-                                                  y_limit=spec.divergence_limit)
+        bar = tqdm(total=round(t_end, 6), desc="run-up", unit="s", leave=False,
+                   bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s simulated [{elapsed}<{remaining}]")
+    # the compiled loop runs in pieces of ~0.2 s: Ctrl-C is noticed between pieces and raised
+    # from Python (a KeyboardInterrupt inside the kernel can crash the interpreter)
+    with deferred_sigint() as flag:
+        def _between(t, n_accepted):
+            flag.check()
+            if bar is not None:
+                bar.update(round(t, 6) - bar.n)
+
+        try:
+            Y, y, status, n_acc, n_rej, nfev = _k.run(
+                P, 0.0, y0, t_out, out_idx, stops, stop_gain, rtol=spec.rtol, atol=spec.atol,
+                max_steps=spec.max_steps, y_limit=spec.divergence_limit, chunk_steps=2000,
+                between=_between)
+        finally:
+            if bar is not None:
+                bar.close()
     t_int = _time.perf_counter() - t_int
     if status in (1, 2):
         raise ConvergenceError(f"The run-up integration stopped: {_k.STATUS_MESSAGES[status]} "
