@@ -18,7 +18,9 @@ from rotorlab.core.errors import (
     ShapeError,
     SignalError,
     UnstableError,
+    message,
 )
+from rotorlab.core.interrupt import interrupt_message
 from rotorlab.core.result import jsonable
 
 #: Errors caused by the user's input: reported in one message, exit code 2.
@@ -33,6 +35,99 @@ def fail(msg: str, code: int = 2):
     raise typer.Exit(code)
 
 
+def _nearest_existing(path: Path) -> Path:
+    p = path.absolute()
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    return p
+
+
+def _probe_writable(folder: Path) -> str | None:
+    """Try to create (and remove) a temporary directory in ``folder``; the OS reason if not."""
+    try:
+        probe = tempfile.mkdtemp(prefix=".rotorlab-probe-", dir=folder)
+    except OSError as exc:
+        return exc.strerror or type(exc).__name__
+    with contextlib.suppress(OSError):
+        Path(probe).rmdir()
+    return None
+
+
+def check_out_dir(out: str | Path | None, option: str = "--out") -> None:
+    """Check, before any work, that the output directory ``out`` can be created or written.
+
+    Accepts an existing directory or a new path whose nearest existing parent is a writable
+    directory. Refuses an existing file, a path through a file, and an unwritable place, with
+    one :class:`~rotorlab.core.errors.ParameterError` (exit code 2 through :func:`guarded`).
+    Nothing is created.
+
+    Parameters
+    ----------
+    out : path or None
+        The output directory (``None``: nothing to check).
+    option : str
+        The option's name for the message.
+    """
+    if out is None:
+        return
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ParameterError(message(
+            f"The {option} path '{out}'", "a directory or a new path", "an existing file",
+            f"give {option} a directory name (the outputs are several files), or remove the file."))
+    base = _nearest_existing(out)
+    if not base.is_dir():
+        raise ParameterError(message(
+            f"The {option} path '{out}'", "creatable as a directory", f"'{base}' on the way is a file",
+            f"choose a {option} path that does not go through the file '{base}'."))
+    why = _probe_writable(base)
+    if why is not None:
+        raise ParameterError(message(
+            f"The {option} directory '{out}'", "writable", f"'{base}' is not writable ({why})",
+            f"choose a {option} directory you can write to, e.g. {option} results/run1."))
+
+
+def check_out_file(path: str | Path | None, option: str) -> None:
+    """Check, before any work, that the output *file* ``path`` can be written.
+
+    Refuses a directory, a path through a file, an unwritable place and an existing file that
+    is not UTF-8 text (files that are updated in place are read first).
+
+    Parameters
+    ----------
+    path : path or None
+        The output file (``None``: nothing to check).
+    option : str
+        The option's name for the message.
+    """
+    if path is None:
+        return
+    path = Path(path)
+    if path.is_dir():
+        raise ParameterError(message(
+            f"The {option} path '{path}'", "a file name", "a directory",
+            f"give a file, e.g. {option} {path / 'validation.md'}."))
+    if path.exists():
+        try:
+            path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ParameterError(message(
+                f"The existing {option} file '{path}'", "a readable UTF-8 text file (it is updated)",
+                type(exc).__name__, f"give {option} a new file name or remove the file.")) from None
+        base = path.parent
+    else:
+        base = _nearest_existing(path.parent)
+    if not base.is_dir():
+        raise ParameterError(message(
+            f"The {option} path '{path}'", "a file in a directory", f"'{base}' on the way is a file",
+            f"choose a {option} path that does not go through the file '{base}'."))
+    why = _probe_writable(base)
+    if why is not None:
+        raise ParameterError(message(
+            f"The {option} file '{path}'", "writable", f"'{base}' is not writable ({why})",
+            f"choose a {option} file in a directory you can write to."))
+
+
 def guarded(fn):
     """Decorate a CLI command so that input errors exit with code 2 and a single message."""
 
@@ -44,8 +139,8 @@ def guarded(fn):
             fail(str(exc), 2)
         except NUMERIC_ERRORS as exc:
             fail(f"numerical trouble: {exc}", 3)
-        except KeyboardInterrupt:
-            fail("interrupted; completed sweep points are kept on disk (rerun to resume).", 130)
+        except KeyboardInterrupt as exc:  # says what is kept (rotorlab.core.interrupt)
+            fail(interrupt_message(exc), 130)
 
     return wrapper
 
