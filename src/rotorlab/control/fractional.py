@@ -41,6 +41,7 @@ __all__ = [
     "oustaloup_zpk",
     "oustaloup_freqresp",
     "oustaloup_tf",
+    "oustaloup_abcd",
     "oustaloup_ss",
     "fractional_pd_ss",
 ]
@@ -347,11 +348,54 @@ def oustaloup_tf(lam, wb, wh, order=5):
     return control.zpk(z, p, g)
 
 
-def oustaloup_ss(lam, wb, wh, order=5):
-    """Oustaloup filter as a ``control.StateSpace``: a cascade of first-order sections.
+def oustaloup_abcd(lam, wb, wh, order=5):
+    """Oustaloup filter as plain arrays ``(A, B, C, D)``: a cascade of first-order sections.
 
-    Each section ``(s + a)/(s + b)`` is ``x' = -b x + u, y = (a - b) x + u``; the cascade is
-    well conditioned even for bands of many decades.
+    The one realisation of the package: :func:`oustaloup_ss` wraps it in a
+    ``control.StateSpace`` and :mod:`rotorlab.stability.fractional` (delay-system controllers)
+    calls it with the band in Hz.  Each section ``(s + a)/(s + b)`` is
+    ``x' = -b x + u, y = (a - b) x + u``; the cascade is well conditioned even for bands of
+    many decades.
+
+    Parameters
+    ----------
+    lam : float
+        Order (-), 0 < lam <= 2.
+    wb, wh : float
+        Band edges (rad/s).
+    order : int
+        N: 2N+1 sections.
+
+    Returns
+    -------
+    A : ndarray of shape (2N+1, 2N+1)
+    B : ndarray of shape (2N+1, 1)
+    C : ndarray of shape (1, 2N+1)
+    D : ndarray of shape (1, 1)
+
+    Examples
+    --------
+    >>> A, B, C, D = oustaloup_abcd(0.5, 1.0, 1e4, 4)
+    >>> w = 100.0
+    >>> g = (C @ np.linalg.solve(1j * w * np.eye(A.shape[0]) - A, B) + D)[0, 0]
+    >>> bool(abs(abs(g) / w**0.5 - 1) < 0.02)
+    True
+    """
+    z, p, g = oustaloup_zpk(lam, wb, wh, order)
+    m = z.size
+    a_mat = np.zeros((m, m))
+    b_vec = np.ones((m, 1))
+    c_vec = np.zeros((1, m))
+    # section i input = output of section i-1 = sum_{k<i} (a_k - b_k) x_k + u
+    for i in range(m):
+        a_mat[i, i] = p[i]
+        a_mat[i, :i] = c_vec[0, :i]
+        c_vec[0, i] = p[i] - z[i]  # (a - b) with a = -z, b = -p
+    return a_mat, b_vec, g * c_vec, np.array([[g]])
+
+
+def oustaloup_ss(lam, wb, wh, order=5):
+    """Oustaloup filter as a ``control.StateSpace`` (the realisation of :func:`oustaloup_abcd`).
 
     Returns
     -------
@@ -360,18 +404,7 @@ def oustaloup_ss(lam, wb, wh, order=5):
     """
     import control
 
-    z, p, g = oustaloup_zpk(lam, wb, wh, order)
-    m = z.size
-    a_mat = np.zeros((m, m))
-    b_vec = np.zeros((m, 1))
-    c_vec = np.zeros((1, m))
-    # section i input = output of section i-1 = sum_{k<i} (a_k - b_k) x_k + u
-    for i in range(m):
-        a_mat[i, i] = p[i]
-        a_mat[i, :i] = c_vec[0, :i]
-        b_vec[i, 0] = 1.0
-        c_vec[0, i] = p[i] - z[i]  # (-z) - (-p) ... (a - b) with a = -z, b = -p
-    return control.ss(a_mat, b_vec * 1.0, g * c_vec, [[g]])
+    return control.ss(*oustaloup_abcd(lam, wb, wh, order))
 
 
 def fractional_pd_ss(kp, kd, lam, wb, wh, order=5):

@@ -255,7 +255,10 @@ class BoringSpec(Spec):
     ovality, eccentricity : optional
         Bore errors making the width of cut periodic (eq 8.9, 8.14).
     reference_depth : float
-        Minimum width of cut (m) at which the bore-error ratio b(t)/b is computed (0.2 mm).
+        Minimum width of cut b (m) of eq 8.14 (the eccentric semi-axes) and of the legacy
+        ratio form b(t)/b (0.2 mm).
+    bore_error_model : {"additive", "ratio"}
+        "additive" (exact): width ``w + delta(chi t)``; "ratio": the former ``w b(t)/b``.
     coefficients : CuttingCoefficients
     controller : ControllerSpec, optional
     """
@@ -277,11 +280,18 @@ class BoringSpec(Spec):
     ovality: OvalitySpec | None = None
     eccentricity: EccentricitySpec | None = None
     reference_depth: Annotated[float, Unit("m"), Positive] = 2e-4
+    bore_error_model: Literal["additive", "ratio"] = "additive"
     coefficients: CuttingCoefficients = CuttingCoefficients()
     controller: ControllerSpec | None = None
 
     @model_validator(mode="after")
     def _checks(self):
+        if self.eccentricity is not None and self.eccentricity.eccentricity > self.reference_depth:
+            raise ParameterError(message("The 'eccentricity'", f"at most the depth of cut "
+                                         f"reference_depth = {self.reference_depth:g} m (else the "
+                                         "tool leaves the cut every revolution)",
+                                         self.eccentricity.eccentricity,
+                                         "give the eccentricity in metres (e.g. \"0.05 mm\") or a larger depth."))
         if self.actuator_location > self.bar_length:
             raise ParameterError(message("The field 'actuator_location'", f"within the bar [0, {self.bar_length:g}] m",
                                          self.actuator_location, "give the distance from the clamp."))

@@ -66,13 +66,26 @@ def _auto_p(length: float, fmax_hz: float, p_min: int = 6) -> int:
     return int(max(p_min, np.ceil(6.0 * length * fmax_hz) + 4))
 
 
+def _oscillation_frequency_hz(A: np.ndarray) -> float:
+    """Highest oscillation frequency (Hz) of ``x' = A x``: ``max |Im lambda| / (2 pi)``.
+
+    The collocation order is chosen to resolve oscillations; real (overdamped) eigenvalues,
+    such as the fast poles of a band-pass filter or of an Oustaloup block, need no nodes
+    (Chebyshev-Lobatto collocation damps them; measured on the boring bar with a PD^0.5
+    controller: the dominant multiplier agrees to 1e-9 between p = 90 and p = 140 although
+    the fastest pole, 8 kHz, is far from resolved). Sizing ``p`` on ``|lambda|`` instead asked
+    for p ~ 9000 and 115 GiB there.
+    """
+    return float(np.abs(np.linalg.eigvals(A).imag).max()) / (2 * np.pi)
+
+
 def _system_multipliers(system: DelaySystem, method: str, order, dominant_only: bool = False) -> np.ndarray:
     if method == "exact":
         raise ParameterError(message("method='exact'", "used by lobes() only", "a multiplier request",
                                      "use method='spectral' for multipliers and stability maps."))
     if method == "spectral":
         if order is None:
-            fmax = np.abs(np.linalg.eigvals(system.A(np.zeros(1))[0])).max() / (2 * np.pi)
+            fmax = _oscillation_frequency_hz(system.A(np.zeros(1))[0])
             edges = system.breakpoints if system.period is not None else [0, system.delays.max()]
             order = _auto_p(float(np.diff(edges).max()), fmax)
         if dominant_only and (system.period is not None or system.n_delay == 1):
@@ -170,7 +183,7 @@ class _CollocationEvaluator:
         self.n_eval = 0
         self.chunk = chunk
         self.chunk_bytes = 6e7          # working memory per batched solve/eig call
-        fmax = np.abs(np.linalg.eigvals(s.A0)).max() / (2 * np.pi)
+        fmax = _oscillation_frequency_hz(s.A0)
         groups: dict = {}
         for i, n_rpm in enumerate(speeds):
             sys1 = model.system(float(n_rpm), 1.0)
@@ -707,21 +720,15 @@ class _SweepKeys:
     optional = ("n_speeds", "method", "order", "n_scan")
 
 
-def sweep_metrics(config: dict) -> dict:
-    """Headline lobe figures for one sweep point (the sweep engine's ``"lobes"`` metric).
+def validate_sweep_config(config: dict):
+    """The input checks of :func:`sweep_metrics` (keys, model) without the computation.
+
+    Returns the process model; used to check a sweep grid before it runs.
 
     Parameters
     ----------
     config : dict
-        ``model`` (dict for ``rotorlab.machining.model_from_config``), ``speed_rpm_min``,
-        ``speed_rpm_max`` (rpm), ``depth_max_m`` (m); optional ``n_speeds`` (100),
-        ``method`` ("spectral"), ``order``, ``n_scan`` (8).
-
-    Returns
-    -------
-    dict
-        ``min_critical_depth_m``, ``speed_at_min_rpm``, ``max_critical_depth_m``,
-        ``speed_at_max_rpm``, ``n_speeds``, ``method``.
+        As for :func:`sweep_metrics`.
 
     Raises
     ------
@@ -750,6 +757,40 @@ def sweep_metrics(config: dict) -> dict:
                                   f"not importable ({exc})", "install/implement the machining "
                                   "models (colleague's room) before sweeping lobes.")) from None
     model = model_from_config(config["model"])
+    for key in ("speed_rpm_min", "speed_rpm_max", "depth_max_m"):
+        v = config[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v <= 0:
+            raise ConfigError(message(f"The 'lobes' config key '{key}'", "a finite number > 0",
+                                      v, "give a positive value (rpm for speeds, m for depth)."))
+    if config["speed_rpm_max"] < config["speed_rpm_min"]:
+        raise ConfigError(message("The 'lobes' speed range", "speed_rpm_max >= speed_rpm_min",
+                                  (config["speed_rpm_min"], config["speed_rpm_max"]),
+                                  "swap the two values."))
+    return model
+
+
+def sweep_metrics(config: dict) -> dict:
+    """Headline lobe figures for one sweep point (the sweep engine's ``"lobes"`` metric).
+
+    Parameters
+    ----------
+    config : dict
+        ``model`` (dict for ``rotorlab.machining.model_from_config``), ``speed_rpm_min``,
+        ``speed_rpm_max`` (rpm), ``depth_max_m`` (m); optional ``n_speeds`` (100),
+        ``method`` ("spectral"), ``order``, ``n_scan`` (8).
+
+    Returns
+    -------
+    dict
+        ``min_critical_depth_m``, ``speed_at_min_rpm``, ``max_critical_depth_m``,
+        ``speed_at_max_rpm``, ``n_speeds``, ``method``.
+
+    Raises
+    ------
+    ConfigError
+        Unknown or missing keys, or the machining models are not available.
+    """
+    model = validate_sweep_config(config)
     speeds = np.linspace(float(config["speed_rpm_min"]), float(config["speed_rpm_max"]),
                          int(config.get("n_speeds", 100)))
     res = lobes(model, speeds, float(config["depth_max_m"]), method=config.get("method", "spectral"),

@@ -45,7 +45,50 @@ __all__ = [
     "multipliers",
     "generator_matrix",
     "generator_eigenvalues",
+    "operator_bytes",
+    "check_operator_memory",
+    "MAX_OPERATOR_BYTES",
 ]
+
+#: Largest working memory (bytes) a collocation operator may take before it is built
+#: (override with the environment variable ``ROTORLAB_MAX_OPERATOR_BYTES``).
+MAX_OPERATOR_BYTES = 2.0 * 2**30
+
+
+def operator_bytes(n: int, r: int, p: int, n_active: int = 1, n_idle: int = 0) -> float:
+    """Working memory (bytes) of one monodromy collocation: ``G`` (nX x nX), ``F`` and ``X``
+    (nX x N) and the LU copy of ``G``, in float64.
+
+    ``nX = n (p n_active + n_idle)``, ``N = n + r p n_active`` (see :meth:`CollocationLayout.assemble`).
+
+    Examples
+    --------
+    >>> round(operator_bytes(17, 3, 9000) / 2**30)   # a fractional controller at p = 9000
+    410
+    """
+    nX = n * (p * n_active + n_idle)
+    N = n + r * p * n_active
+    return 8.0 * (2.0 * nX * nX + 2.0 * nX * N)
+
+
+def check_operator_memory(n: int, r: int, p: int, n_active: int = 1, n_idle: int = 0,
+                          what: str = "The spectral collocation operator") -> float:
+    """Raise a :class:`ParameterError` *before* building an operator that will not fit.
+
+    Returns the estimate (bytes) when it fits the budget :data:`MAX_OPERATOR_BYTES`.
+    """
+    import os
+
+    need = operator_bytes(n, r, p, n_active, n_idle)
+    budget = float(os.environ.get("ROTORLAB_MAX_OPERATOR_BYTES", MAX_OPERATOR_BYTES))
+    if need > budget:
+        raise ParameterError(message(
+            what, f"at most {budget / 2**30:.3g} GiB (ROTORLAB_MAX_OPERATOR_BYTES)",
+            f"{need / 2**30:.3g} GiB for n = {n} states, p = {p} collocation intervals x "
+            f"{n_active} active pieces",
+            "give a smaller 'order'/'resolution', use method 'sd1' (semi-discretization, memory "
+            "n + r m), or 'exact'/'tlusty' for an autonomous model."))
+    return need
 
 
 def cheb_nodes(a: float, b: float, p: int) -> np.ndarray:
@@ -269,6 +312,7 @@ def collocation_system(system, p: int = 12):
     """
     lay = _layout(system, p)
     n = system.n
+    check_operator_memory(n, system.r, lay.p, lay.n_active, int((~lay.active).sum()))
     t = lay.node_times()
     if system.is_autonomous:
         A = np.broadcast_to(system.A_const, (t.size, n, n))
