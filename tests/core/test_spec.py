@@ -59,7 +59,7 @@ def test_toml_errors_are_config_errors(tmp_path):
         _Rotor.from_toml(tmp_path / "missing.toml")
     q = tmp_path / "ok.toml"
     q.write_text('[rotr]\nspeed_hz = "10 Hz"\n[[rotr.disks]]\nmass = 1\n')
-    with pytest.raises(ConfigError, match=r"Did you mean \[rotr\]"):
+    with pytest.raises(ConfigError, match=r"rename \[rotr\] to \[rotor\]"):
         _Rotor.from_toml(q, section="rotor")
     assert _Rotor.from_toml(q, section="rotr").speed_hz == 10.0
 

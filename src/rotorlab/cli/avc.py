@@ -11,7 +11,7 @@ from pathlib import Path
 
 import typer
 
-from rotorlab.cli.common import echo_summary, guarded, staged_output, write_summary
+from rotorlab.cli.common import check_out_dir, echo_summary, guarded, staged_output, write_summary
 
 _HELP = """Active vibration control of the chapter-5 rotor: mu feedback (D-K), adaptive
 feed-forward, the hybrid controller; measured goals and thesis comparisons.
@@ -55,6 +55,7 @@ def register(app: typer.Typer) -> None:
         out: Path = typer.Option(Path("results/avc"), "--out", help="Output directory."),
         quick: bool = typer.Option(False, "--quick", help="Shorter simulations, coarser grids."),
     ):
+        check_out_dir(out)
         s = _run(config, out, quick)
         echo_summary({"goals": {k: v.get("met") for k, v in s["goals"].items()},
                       "controller_order": [s["mu_design"]["order_full"],

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import typer
 
-from rotorlab.cli.common import guarded, is_tty, staged_output, write_summary
+from rotorlab.cli.common import check_out_dir, guarded, is_tty, staged_output, write_summary
 
 _HELP = """Milling chatter: time-domain simulation of every cut (speeds x depths), Floquet
 verdict (stable / period doubling / Hopf), chatter indicators (once-per-revolution section,
@@ -323,6 +323,7 @@ def register(app: typer.Typer) -> None:
         out: Path = typer.Option(Path("results/chatter"), "--out", help="Output directory."),
         workers: int = typer.Option(1, "--workers", help="Sweep worker processes for the CNN grid."),
     ):
+        check_out_dir(out)
         s = run_chatter(config, out, workers)
         for w in s["warnings"]:
             typer.echo(f"warning: {w}", err=True)

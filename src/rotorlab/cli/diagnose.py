@@ -12,7 +12,7 @@ from pathlib import Path
 
 import typer
 
-from rotorlab.cli.common import guarded, staged_output, write_summary
+from rotorlab.cli.common import check_out_dir, guarded, staged_output, write_summary
 from rotorlab.core.errors import SignalError, message
 
 _HELP = """Crack diagnosis of a recorded run-up (time, speed or tachometer, displacement).
@@ -115,6 +115,7 @@ def register(app: typer.Typer) -> None:
         wav_columns: str = typer.Option(None, "--wav-columns",
                                         help="Names of the WAV channels in order."),
     ):
+        check_out_dir(out)
         s = run_diagnose(signal, out, detector=detector, channel=channel, criticals=criticals,
                          time_col=time_col, speed_col=speed_col, speed_unit=speed_unit,
                          tacho_col=tacho_col, pulses_per_rev=pulses_per_rev, channels=channels,

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import typer
 
-from rotorlab.cli.common import echo_summary, guarded, staged_output, write_summary
+from rotorlab.cli.common import check_out_dir, echo_summary, guarded, staged_output, write_summary
 
 _HELP = """Stability lobes (critical depth of cut versus spindle speed) of a machining process.
 
@@ -83,6 +83,7 @@ def register(app: typer.Typer) -> None:
                                        help="Steps per period m, or collocation intervals (spectral)."),
         workers: int = typer.Option(1, "--workers", help="Sweep worker processes."),
     ):
+        check_out_dir(out)
         summary = _run(config, out, method, resolution, workers)
         echo_summary({"min_critical_depth_m": summary["min_critical_depth_m"],
                       "process": summary["process"], "method": summary["method"], "out": str(out)})

@@ -13,9 +13,9 @@ from typing import Annotated
 import typer
 from pydantic import Field
 
-from rotorlab.cli.common import echo_summary, guarded, staged_output, write_summary
+from rotorlab.cli.common import check_out_dir, echo_summary, guarded, staged_output, write_summary
 from rotorlab.core.errors import ParameterError, message
-from rotorlab.core.spec import Spec, Unit, read_toml
+from rotorlab.core.spec import Spec, Unit, missing_table_message, read_toml
 
 _HELP = """Modal analysis, Campbell diagram and receptance FRFs of an FE rotor.
 
@@ -78,11 +78,29 @@ def parse_speeds(text: str) -> list[float]:
     try:
         if ":" in text:
             a, b, n = text.split(":")
-            return np.linspace(float(a), float(b), int(n)).tolist()
-        return [float(x) for x in text.split(",") if x.strip()]
+            a, b, count = float(a), float(b), int(n)
+        else:
+            speeds = [float(x) for x in text.split(",") if x.strip()]
+            count = len(speeds)
     except ValueError:
         raise ParameterError(message("The '--speeds' option", "'start:stop:count' or a comma list (Hz)",
                                      text, "write e.g. --speeds 0:60:31.")) from None
+    _check_speed_count(count, text)
+    return np.linspace(a, b, count).tolist() if ":" in text else speeds
+
+
+def _check_speed_count(count: int, text: str) -> None:
+    """``--speeds`` meets the limits of the ``[modal]`` table's ``n_speeds``."""
+    from annotated_types import Ge, Le
+
+    meta = ModalStudySpec.model_fields["n_speeds"].metadata
+    lo = next(m.ge for m in meta if isinstance(m, Ge))
+    hi = next(m.le for m in meta if isinstance(m, Le))
+    if not lo <= count <= hi:
+        raise ParameterError(message(
+            "The number of speeds in '--speeds'", f"between {lo} and {hi}, the limits of "
+            "n_speeds in the [modal] table", f"{count} (from '{text}')",
+            f"ask for {lo} to {hi} speeds, e.g. --speeds 0:60:201."))
 
 
 def save_result(res, path: Path) -> Path:
@@ -113,9 +131,8 @@ def run_modal_study(config: Path, out: Path, *, ross: bool = False,
     else:
         data = read_toml(config)
         if "rotor" not in data:
-            raise ParameterError(message(f"The config file '{config}'", "a TOML file with a [rotor] "
-                                         "table", sorted(data), "add a [rotor] table, or pass "
-                                         "--ross for a ROSS file."))
+            raise ParameterError(missing_table_message(config, "rotor", data,
+                                                       ", or pass --ross for a ROSS file"))
         spec = RotorSpec.from_dict(data["rotor"], source=str(config))
         opts = ModalStudySpec.from_dict(data.get("modal", {}), source=f"{config} [modal]")
     model = build_fe_model(spec)
@@ -169,6 +186,7 @@ def register(app: typer.Typer) -> None:
         speeds: str | None = typer.Option(None, "--speeds",
                                           help="Campbell speeds in Hz: 'start:stop:count' or 'a,b,c'."),
     ):
+        check_out_dir(out)
         summary = run_modal_study(config, out, ross=ross, speeds=speeds)
         echo_summary(summary["modal"], ["natural_frequencies_hz"])
         crit = [c["speed_hz"] for c in summary["campbell"]["critical_speeds"]]

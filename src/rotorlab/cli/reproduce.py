@@ -8,7 +8,15 @@ from pathlib import Path
 
 import typer
 
-from rotorlab.cli.common import INPUT_ERRORS, NUMERIC_ERRORS, fail, guarded, write_summary
+from rotorlab.cli.common import (
+    INPUT_ERRORS,
+    NUMERIC_ERRORS,
+    check_out_dir,
+    check_out_file,
+    fail,
+    guarded,
+    write_summary,
+)
 
 
 def register(app: typer.Typer) -> None:
@@ -38,6 +46,8 @@ def register(app: typer.Typer) -> None:
                 hint = f" Did you mean '{close[0]}'?" if close else ""
                 fail(f"--only must name one of {sorted(CHAPTERS)}. Got '{ch}'.{hint} "
                      "Fix: pick a chapter from the list.")
+        check_out_dir(out)
+        check_out_file(validation_md, "--validation-md")
         out.mkdir(parents=True, exist_ok=True)
         report = Report("rotorlab: thesis case studies")
         report.text("Each section runs one chapter's case studies on the bundled defaults and "

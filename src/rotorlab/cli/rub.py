@@ -17,7 +17,7 @@ from pathlib import Path
 
 import typer
 
-from rotorlab.cli.common import echo_summary, guarded, staged_output, write_summary
+from rotorlab.cli.common import check_out_dir, echo_summary, guarded, staged_output, write_summary
 from rotorlab.core.spec import read_toml
 
 HELP = (
@@ -45,8 +45,9 @@ def rub_command(
     from rotorlab.diagnosis.regime_map import example_orbits, map_from_config
     from rotorlab.report import Report
 
-    data = read_toml(config)
     out = Path(out) if out is not None else Path("results") / Path(config).stem
+    check_out_dir(out)
+    data = read_toml(config)
     result = map_from_config(data, store_dir=out / "store", workers=workers)
     base = {k: v for k, v in data.items() if k != "map"}
     summary = result.summary()

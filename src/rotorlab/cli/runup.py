@@ -15,7 +15,7 @@ from pathlib import Path
 
 import typer
 
-from rotorlab.cli.common import echo_summary, guarded, staged_output, write_summary
+from rotorlab.cli.common import check_out_dir, echo_summary, guarded, staged_output, write_summary
 from rotorlab.core.errors import ParameterError, message
 from rotorlab.rotor.runup.config import build_inputs
 
@@ -91,5 +91,6 @@ def register(app: typer.Typer) -> None:
                                       "[bearing], [crack], [controller], [spectrogram]."),
         out: Path = typer.Option(Path("results/runup"), "--out", help="Output directory."),
     ):
+        check_out_dir(out)
         summ = run_runup(config, out)
         echo_summary(summ, ["duration_s", "final_speed_hz", "steps_accepted", "wall_time_s"])

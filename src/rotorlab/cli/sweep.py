@@ -20,7 +20,7 @@ from typing import Any
 
 import typer
 
-from rotorlab.cli.common import echo_summary, guarded, staged_output, write_summary
+from rotorlab.cli.common import check_out_dir, echo_summary, guarded, staged_output, write_summary
 from rotorlab.core.errors import ConfigError, message
 from rotorlab.core.spec import read_toml
 
@@ -118,11 +118,18 @@ def sweep_command(
     progress: bool = typer.Option(None, "--progress/--no-progress",
                                   help="Progress bar on stderr (default: if a terminal)."),
 ) -> None:
-    from rotorlab.report import Report
-    from rotorlab.sweep.engine import run_sweep
+    import os
 
-    spec = load_sweep_file(config)
+    from rotorlab.report import Report
+    from rotorlab.sweep.engine import check_scheduler_address, run_sweep
+
     out = Path(out) if out is not None else Path("results") / Path(config).stem
+    check_out_dir(out)
+    if scheduler is not None:
+        scheduler = check_scheduler_address(scheduler)
+    elif os.environ.get("DASK_SCHEDULER_ADDRESS"):
+        check_scheduler_address(os.environ["DASK_SCHEDULER_ADDRESS"])
+    spec = load_sweep_file(config)
     result = run_sweep(
         spec["analysis"], spec["grid"], out / "store", base=spec["base"],
         batch_size=batch_size if batch_size is not None else spec["batch_size"],
@@ -149,11 +156,17 @@ def sweep_command(
             report.figure(axs[0].figure, caption="Scalar metrics over the grid.")
         failures = result.failures()
         if failures:
-            report.section("Failed points", f"{len(failures)} points failed (first 20 shown).")
+            report.section("Failed points", f"{result.failure_message()} What to do: fix the "
+                           "cause and rerun with --retry-failed (finished points are kept). "
+                           f"The first 20 failed points:")
             report.table(failures[:20])
         report.write(stage / "report.html")
     echo_summary(summary, ["n_points", "n_ok", "n_failed", "n_pending", "points_per_s"])
     typer.echo(f"written: {out}")
+    if summary["n_failed"]:
+        typer.echo(f"error: {result.failure_message()} Fix: correct the cause, then rerun the "
+                   "same command with --retry-failed (finished points are kept).", err=True)
+        raise typer.Exit(1)
 
 
 def register(app: typer.Typer) -> None:

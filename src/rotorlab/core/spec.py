@@ -28,7 +28,7 @@ from pydantic import BaseModel, ConfigDict, ValidationError
 from pydantic._internal._model_construction import ModelMetaclass
 from pydantic_core import core_schema
 
-from rotorlab.core.errors import ConfigError, ParameterError
+from rotorlab.core.errors import ConfigError, ParameterError, message
 from rotorlab.core.units import to_unit
 
 
@@ -79,7 +79,8 @@ class _SpecMeta(ModelMetaclass):
 class Spec(BaseModel, metaclass=_SpecMeta):
     """Base class of all rotorlab specs: frozen, no unknown fields, readable errors."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid", validate_default=True)
+    model_config = ConfigDict(frozen=True, extra="forbid", validate_default=True,
+                              allow_inf_nan=False)
 
     #: Example value shown in "fix" hints for missing fields, keyed by field name.
     _examples: ClassVar[dict[str, str]] = {}
@@ -142,30 +143,99 @@ class Spec(BaseModel, metaclass=_SpecMeta):
 
 
 def read_toml(path: str | Path) -> dict[str, Any]:
-    """Parse a TOML file, turning I/O and syntax problems into :class:`ConfigError`."""
+    """Parse a TOML file, turning I/O, encoding and syntax problems into :class:`ConfigError`.
+
+    Also rejects non-finite numbers (``inf``, ``nan``) anywhere in the file: no rotorlab
+    quantity can be infinite, and a NaN would only surface later as a numerical failure.
+    """
     import tomllib
 
     p = Path(path)
+    if p.is_dir():
+        raise ConfigError(message(f"The config file '{p}'", "a TOML file", "a directory",
+                                  "give the path of the .toml file inside it."))
     if not p.is_file():
         raise ConfigError(
             f"The config file '{p}' must exist. Got no such file. "
             "Fix: check the path (see `rotorlab --help` for bundled examples)."
         )
     try:
-        with p.open("rb") as fh:
-            return tomllib.load(fh)
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise ConfigError(message(f"The config file '{p}'", "readable", exc.strerror or str(exc),
+                                  "check the file's permissions.")) from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        raise ConfigError(message(
+            f"The config file '{p}'", "UTF-8 text (TOML)",
+            f"a non-UTF-8 byte 0x{raw[exc.start]:02x} on line {line}",
+            "save the file as UTF-8, or check that this is the config and not a binary file."
+        )) from None
+    if not text.strip():
+        raise ConfigError(message(f"The config file '{p}'", "a TOML file with tables",
+                                  "an empty file", "write the tables of the command, e.g. "
+                                  "copy a bundled example from src/rotorlab/data/."))
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(
             f"The config file '{p}' must be valid TOML. Got a syntax error: {exc}. "
             "Fix: correct the line named above (strings with units need quotes: \"20 um\")."
         ) from None
+    bad = _non_finite(data)
+    if bad is not None:
+        key, value = bad
+        raise ConfigError(message(f"{p}: The value of '{key}'", "a finite number", value,
+                                  f"give a finite value for '{key}' (inf and nan are not "
+                                  "accepted anywhere in a config)."))
+    return data
 
 
-def _missing_section(path, section, data) -> str:
+def _non_finite(obj, path: str = "") -> tuple[str, float] | None:
+    """First ``(dotted key, value)`` holding a non-finite float in a parsed TOML tree."""
+    import math
+
+    if isinstance(obj, float):
+        return None if math.isfinite(obj) else (path or "value", obj)
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            found = _non_finite(v, f"{path}.{k}" if path else str(k))
+            if found:
+                return found
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            found = _non_finite(v, f"{path}[{i}]")
+            if found:
+                return found
+    return None
+
+
+def missing_table_message(path, section: str, data: dict, alternative: str = "") -> str:
+    """Message for a missing top-level table; names the right table, not the user's typo.
+
+    Parameters
+    ----------
+    path : path
+        The config file.
+    section : str
+        The table that is required (``"rotor"``).
+    data : dict
+        The parsed file.
+    alternative : str
+        Appended to the fix (e.g. ``" or pass --ross for a ROSS file"``).
+    """
     close = difflib.get_close_matches(section, list(data), n=1)
-    hint = f" Did you mean [{close[0]}]?" if close else ""
+    if close:
+        return (f"The config file '{path}' must contain a [{section}] table. Got a table "
+                f"[{close[0]}] instead (tables {sorted(data)}). Fix: rename [{close[0]}] to "
+                f"[{section}]{alternative}.")
     return (f"The config file '{path}' must contain a [{section}] table. Got tables "
-            f"{sorted(data)}.{hint} Fix: add a [{section}] table.")
+            f"{sorted(data)}. Fix: add a [{section}] table{alternative}.")
+
+
+_missing_section = missing_table_message
 
 
 # -- error formatting -------------------------------------------------------------------
@@ -194,24 +264,66 @@ def _unwrap(tp):
     return tp
 
 
-def _model_at(root: type, loc: tuple):
-    """Find the model class that owns the last element of ``loc``."""
+def _models_in(tp) -> list:
+    """The spec classes an annotation can hold (several for a union), through list/dict/Optional."""
+    origin = typing.get_origin(tp)
+    if origin is typing.Annotated:
+        return _models_in(typing.get_args(tp)[0])
+    if origin in (typing.Union, types.UnionType):
+        return [m for a in typing.get_args(tp) if a is not type(None) for m in _models_in(a)]
+    if origin in (list, tuple, dict, typing.Sequence):
+        args = [a for a in typing.get_args(tp) if a is not Ellipsis]
+        return _models_in(args[-1]) if args else []
+    return [tp] if isinstance(tp, type) and issubclass(tp, BaseModel) else []
+
+
+def _tag_of(model) -> set[str]:
+    """Names pydantic uses for a union member in an error location (class name, literal tag)."""
+    tags = {model.__name__}
+    for field in model.model_fields.values():
+        if typing.get_origin(field.annotation) is typing.Literal:
+            tags.update(str(v) for v in typing.get_args(field.annotation))
+    return tags
+
+
+def _resolve(root: type, loc: tuple) -> tuple[tuple, Any]:
+    """Follow ``loc`` from ``root``: the location without union tags and the model owning its end.
+
+    Pydantic puts the chosen member of a union into the location (``process.milling.n_teeth``);
+    the member is taken as the model and the tag dropped (``process.n_teeth`` of MillingSpec).
+    """
     cls: Any = root
-    for part in loc[:-1]:
-        if isinstance(part, int):
+    clean: list = []
+    candidates: list = []
+    for i, part in enumerate(loc):
+        last = i == len(loc) - 1
+        if candidates and isinstance(part, str) and not last:
+            hit = [m for m in candidates if part in _tag_of(m)]
+            if hit:
+                cls, candidates = hit[0], []
+                continue
+        if candidates:
+            cls, candidates = candidates[0], []
+        clean.append(part)
+        if last or isinstance(part, int):
             continue
         if not (isinstance(cls, type) and issubclass(cls, BaseModel)):
-            return None
+            cls = None
+            continue
         field = cls.model_fields.get(part)
-        if field is None:
-            return None
-        tp = _unwrap(field.annotation)
-        origin = typing.get_origin(tp)
-        if origin in (list, tuple, dict, typing.Sequence):
-            args = [a for a in typing.get_args(tp) if a is not Ellipsis]
-            tp = _unwrap(args[-1]) if args else tp
-        cls = tp
-    return cls if isinstance(cls, type) and issubclass(cls, BaseModel) else None
+        models = _models_in(field.annotation) if field is not None else []
+        if len(models) == 1:
+            cls = models[0]
+        elif models:
+            candidates = models
+        else:
+            cls = None
+    return tuple(clean), (cls if isinstance(cls, type) and issubclass(cls, BaseModel) else None)
+
+
+def _model_at(root: type, loc: tuple):
+    """Find the model class that owns the last element of ``loc``."""
+    return _resolve(root, loc)[1]
 
 
 def _find_unit(tp) -> str | None:
@@ -248,21 +360,40 @@ _CONSTRAINTS = {
 def format_validation_error(exc: ValidationError, root: type) -> str:
     """Turn a pydantic ``ValidationError`` into rotorlab's what/expected/got/fix lines."""
     lines = []
-    for err in exc.errors():
-        loc = tuple(err["loc"])
+    errors = exc.errors()
+    resolved = [_resolve(root, tuple(e["loc"])) if e["loc"] else ((), root) for e in errors]
+    # a misspelt key (or table) also makes the right one "missing": report the typo once
+    renamed = set()
+    for err, (loc, model) in zip(errors, resolved, strict=True):
+        if err["type"] == "extra_forbidden" and model is not None and loc:
+            close = difflib.get_close_matches(str(loc[-1]), sorted(model.model_fields), n=1,
+                                              cutoff=0.5)
+            if close:
+                renamed.add((loc[:-1], close[0]))
+    for err, (loc, model) in zip(errors, resolved, strict=True):
         path = _loc_to_path(loc) or root.__name__
-        model = _model_at(root, loc) if loc else root
         name = loc[-1] if loc and isinstance(loc[-1], str) else None
         unit = _field_unit(model, name) if name else None
         ustr = f" ({unit})" if unit else ""
         kind = err["type"]
         got = err.get("input")
         owner = model.__name__ if model is not None else root.__name__
+        if kind == "missing" and (loc[:-1], name) in renamed:
+            continue
         if kind == "extra_forbidden":
             allowed = sorted(model.model_fields) if model is not None else []
             close = difflib.get_close_matches(str(name), allowed, n=1, cutoff=0.5)
-            hint = f"did you mean '{close[0]}'?" if close else f"allowed keys: {', '.join(allowed)}."
-            lines.append(f"Unknown key '{path}' in {owner}: {hint} Fix: remove or rename it.")
+            what = "table" if isinstance(got, dict) or (
+                isinstance(got, list) and got and all(isinstance(g, dict) for g in got)) else "key"
+            if close:
+                lines.append(f"Unknown {what} '{path}' in {owner}: did you mean '{close[0]}'? "
+                             f"Fix: rename '{name}' to '{close[0]}'.")
+            else:
+                lines.append(f"Unknown {what} '{path}' in {owner}: allowed keys: "
+                             f"{', '.join(allowed) or '(none)'}. Fix: remove or rename it.")
+        elif kind == "finite_number":
+            lines.append(f"The field '{path}' of {owner} must be a finite number{ustr}. "
+                         f"Got {got!r}. Fix: give a finite value{ustr}.")
         elif kind == "missing":
             lines.append(f"The field '{path}' of {owner} is required{ustr}. Got nothing. "
                          f"Fix: add '{name}' to the {owner} table.")

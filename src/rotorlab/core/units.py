@@ -58,7 +58,8 @@ def to_unit(value: object, unit: str, field: str = "value") -> float:
     Raises
     ------
     ParameterError
-        If the string cannot be parsed or has the wrong dimension.
+        If the string cannot be parsed, has the wrong dimension, or the value is not finite
+        (``inf``, ``nan``).
 
     Examples
     --------
@@ -77,7 +78,7 @@ def to_unit(value: object, unit: str, field: str = "value") -> float:
                     value, f"write e.g. {field} = \"1.0 {unit}\".")
         )
     if isinstance(value, (int, float)):
-        return float(value)
+        return _finite(float(value), unit, field, value)
     if not isinstance(value, str):
         raise ParameterError(
             message(f"The '{field}' field", f"a number or a string with a unit ({unit})",
@@ -93,16 +94,27 @@ def to_unit(value: object, unit: str, field: str = "value") -> float:
                     value, f"check the spelling of the unit ({exc.__class__.__name__}).")
         ) from None
     if not hasattr(q, "units"):
-        return float(q)
+        return _finite(float(q), unit, field, value)
     if unit in SPEED_UNITS:
-        return _clean(_speed(q, unit, field, value))
+        return _finite(_clean(_speed(q, unit, field, value)), unit, field, value)
     try:
-        return _clean(float(q.to(unit).magnitude))
+        out = _clean(float(q.to(unit).magnitude))
     except Exception:
         raise ParameterError(
             message(f"The '{field}' field", f"a quantity convertible to {unit}", value,
                     f"give the value in {unit} or a compatible unit.")
         ) from None
+    return _finite(out, unit, field, value)
+
+
+def _finite(x: float, unit: str, field: str, raw: object) -> float:
+    """Return ``x``; raise :class:`ParameterError` if it is inf or nan."""
+    if not math.isfinite(x):
+        raise ParameterError(
+            message(f"The '{field}' field", f"a finite number ({unit})", raw,
+                    f"give a finite value, e.g. {field} = \"1.0 {unit}\".")
+        )
+    return x
 
 
 def _clean(x: float) -> float:

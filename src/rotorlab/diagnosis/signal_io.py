@@ -174,26 +174,81 @@ def _speed_from(table: dict, speed_col, speed_unit, tacho_col, ppr, t):
 def _read_table(path: Path) -> dict:
     suf = path.suffix.lower()
     if suf == ".csv":
-        with path.open() as fh:
-            header = fh.readline().strip()
-        names = [h.strip() for h in header.split(",")]
-        try:
-            data = np.genfromtxt(path, delimiter=",", skip_header=1, dtype=float,
-                                 invalid_raise=True)
-        except ValueError as exc:
-            raise SignalError(message(f"The CSV file {path.name}", "rows of numbers with the "
-                                      "same number of columns as the header", str(exc)[:80],
-                                      "fix the rows or export again.")) from exc
-        data = np.atleast_2d(data)
-        if data.shape[1] != len(names):
-            raise SignalError(message(f"The CSV file {path.name}", f"{len(names)} columns",
-                                      data.shape[1], "check the header."))
-        return {n: data[:, i] for i, n in enumerate(names)}
+        return _read_csv(path)
     if suf == ".npz":
-        with np.load(path, allow_pickle=False) as z:
-            return {k: np.asarray(z[k]) for k in z.files}
+        return _read_npz(path)
     raise SignalError(message("The recording file type", ".csv, .npz or .wav", suf,
                               "convert the record."))
+
+
+def _read_csv(path: Path) -> dict:
+    """CSV with a header row of column names and rows of numbers."""
+    import warnings
+
+    try:
+        text = path.read_bytes().decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise SignalError(message(f"The CSV file {path.name}", "UTF-8 text (a header row, then "
+                                  "rows of numbers)", f"a non-text byte at offset {exc.start}",
+                                  "export the record as CSV text, or give the .npz/.wav file "
+                                  "with its own extension.")) from None
+    lines = [ln for ln in text.splitlines() if ln.strip()]
+    if not lines:
+        raise SignalError(message(f"The CSV file {path.name}", "a header row and rows of numbers",
+                                  "an empty file", "export the record again (time_s,speed_hz,"
+                                  "<channels> header)."))
+    names = [h.strip() for h in lines[0].split(",")]
+    if len(lines) < 2:
+        raise SignalError(message(f"The CSV file {path.name}", "rows of numbers below the header",
+                                  f"only the header {names}", "export the samples too."))
+    if any(not n for n in names) or len(set(names)) != len(names):
+        raise SignalError(message(f"The CSV file {path.name}", "a header of distinct, non-empty "
+                                  "column names", names, "name every column once, e.g. "
+                                  "time_s,speed_hz,disk1.v."))
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            data = np.genfromtxt(lines[1:], delimiter=",", dtype=float, invalid_raise=True)
+    except ValueError as exc:
+        raise SignalError(message(f"The CSV file {path.name}", "rows of numbers with the "
+                                  "same number of columns as the header", str(exc)[:80],
+                                  "fix the rows or export again.")) from exc
+    data = np.atleast_2d(data)
+    if len(names) == 1 and data.shape[0] == 1:
+        data = data.T
+    if data.shape[1] != len(names):
+        raise SignalError(message(f"The CSV file {path.name}", f"{len(names)} columns (as the "
+                                  "header)", data.shape[1], "check the header and the delimiter "
+                                  "(a comma)."))
+    if np.isnan(data).any():
+        r, c = (int(v) for v in np.argwhere(np.isnan(data))[0])
+        raise SignalError(message(f"The CSV file {path.name}", "numbers in every cell",
+                                  f"a non-number or empty cell in row {r + 2}, column "
+                                  f"'{names[c]}'", "fix or remove that row."))
+    return {n: data[:, i] for i, n in enumerate(names)}
+
+
+def _read_npz(path: Path) -> dict:
+    """NPZ of named 1-D numeric arrays."""
+    import zipfile
+
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            table = {k: np.asarray(z[k]) for k in z.files}
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
+        raise SignalError(message(f"The NPZ file {path.name}", "a NumPy .npz archive of named "
+                                  "numeric arrays", f"{type(exc).__name__}: {str(exc)[:60]}",
+                                  "write it with numpy.savez(path, time_s=..., speed_hz=..., "
+                                  "disk1_v=...) or rotorlab's write_recording.")) from None
+    if not table:
+        raise SignalError(message(f"The NPZ file {path.name}", "named arrays (time, speed, "
+                                  "channels)", "an empty archive", "save the arrays into it."))
+    for k, v in table.items():
+        if v.dtype.kind not in "biuf" or v.ndim != 1:
+            raise SignalError(message(f"The NPZ array '{k}' in {path.name}", "a 1-D numeric array",
+                                      f"dtype {v.dtype}, shape {v.shape}", "save one 1-D float "
+                                      "array per channel."))
+    return {k: v.astype(float) for k, v in table.items()}
 
 
 def read_recording(path, *, time_col: str = "time_s", speed_col: str = "speed_hz",

@@ -47,6 +47,7 @@ import functools
 import math
 import os
 import pickle
+import re
 import statistics
 import sys
 import time
@@ -69,6 +70,43 @@ FLUSH_FACTOR = 10.0
 MAX_FLUSH_S = 2.0
 #: Time allowed to connect to a dask scheduler (s).
 CONNECT_TIMEOUT_S = 20.0
+#: Address forms accepted for a dask scheduler: ``[protocol://]host:port``.
+_SCHEDULER_RE = re.compile(r"^(?:(tcp|tls|ws|wss|ucx)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})/?$")
+
+
+def check_scheduler_address(address: str) -> str:
+    """Check the form of a dask scheduler address before connecting (no timeout on a typo).
+
+    Parameters
+    ----------
+    address : str
+        ``"tcp://host:port"``, ``"host:port"`` (another dask protocol such as ``tls://`` is
+        allowed), or ``"local"`` for local processes.
+
+    Returns
+    -------
+    str
+        The address, stripped.
+
+    Raises
+    ------
+    ParameterError
+        If the address does not have that form or the port is not in 1..65535.
+    """
+    text = str(address).strip()
+    if text == "local":
+        return text
+    m = _SCHEDULER_RE.match(text)
+    if m is None or not 1 <= int(m.group(3)) <= 65535:
+        raise ParameterError(message(
+            "The dask scheduler address", "of the form tcp://HOST:PORT or HOST:PORT (port "
+            "1-65535)", repr(address), "give the address `dask scheduler` prints, e.g. "
+            "--scheduler tcp://127.0.0.1:8786 (or unset DASK_SCHEDULER_ADDRESS for local "
+            "processes)."))
+    return text
+#: Values of one grid axis checked by :func:`validate_grid` before a sweep (the rest run
+#: unchecked; the analysis still validates each point when it runs).
+MAX_VALIDATED_PER_AXIS = 1000
 #: Attempts of a point whose worker died before it is recorded as failed.
 MAX_ATTEMPTS = 3
 
@@ -241,6 +279,7 @@ class _Backend:
         if isinstance(scheduler, Client):
             self.client = scheduler
         else:
+            scheduler = check_scheduler_address(scheduler)
             try:
                 self.client = Client(str(scheduler), timeout=CONNECT_TIMEOUT_S, set_as_default=False)
             except OSError as exc:  # includes TimeoutError, connection refused
