@@ -36,6 +36,7 @@ __all__ = [
     "gl_weights",
     "short_memory_length",
     "gl_tail_bound",
+    "gl_memory_highpassed",
     "gl_derivative",
     "FractionalPD",
     "oustaloup_zpk",
@@ -172,6 +173,62 @@ def gl_tail_bound(lam: float, n: int, h: float, bound: float = 1.0) -> float:
         return 0.0
     val = math.exp(math.lgamma(n + 1 - lam) - math.lgamma(n + 1)) / abs(math.gamma(1 - lam))
     return bound * h ** (-lam) * val
+
+
+def gl_memory_highpassed(lam: float, h: float, tol: float, bound: float, low_hz: float) -> int:
+    """Short memory (samples) for a *high-pass filtered* signal (no DC), with its error bound.
+
+    If ``e`` is the output of a first-order high-pass ``s / (s + w_l)`` (``w_l = 2 pi low_hz``)
+    driven by a signal bounded by ``M``, then ``int_0^t e = x_1(t)`` with ``|x_1| <= M / w_l``
+    (the filter state), so the partial sums of the samples are bounded by ``M / (w_l h)``.
+    For ``j >= 2`` the weights share one sign and decrease in modulus, so by Abel summation the
+    dropped tail obeys
+
+        |h^-lam sum_{j > L} w_j e_{k-j}| <= 2 |w_{L+1}| M / (w_l h^(1+lam)),
+
+    which decays like ``L^(-1-lam)`` instead of the ``L^(-lam)`` of the general short-memory
+    bound (Podlubny 1999), because the filtered signal has no DC to accumulate.  A further
+    low-pass after the high-pass keeps the bound (it filters ``x_1`` too).  Returns the
+    smallest ``L`` with the bound below ``tol``.
+
+    Parameters
+    ----------
+    lam : float
+        Order (-), 0 < lam < 1 (for 1 <= lam <= 2 use :func:`short_memory_length`).
+    h : float
+        Sample period (s).
+    tol : float
+        Accepted error of ``D^lam e`` (units of e / s^lam).
+    bound : float
+        Bound M on the signal *before* the high-pass (units of e).
+    low_hz : float
+        High-pass corner (Hz).
+
+    Examples
+    --------
+    >>> L = gl_memory_highpassed(0.5, 1e-4, tol=1e-6, bound=1e-5, low_hz=5.0)
+    >>> 1000 < L < 20000
+    True
+    """
+    lam = _check_lam(lam)
+    h, tol, bound, low_hz = (_positive(n, v) for n, v in (("h", h), ("tol", tol), ("bound", bound),
+                                                         ("low_hz", low_hz)))
+    if lam >= 1:
+        return short_memory_length(lam, h, tol, bound)
+    c = 2.0 * bound / (2 * math.pi * low_hz * h ** (1.0 + lam))
+    # |w_j| = Gamma(j - lam) / (|Gamma(-lam)| j!) (exact); bisection on log L
+    def err(L):
+        return c * math.exp(math.lgamma(L + 1 - lam) - math.lgamma(L + 2)) / abs(math.gamma(-lam))
+    lo, hi = 1, 2
+    while err(hi) > tol:
+        hi *= 2
+        if hi > _MAX_MEMORY:
+            raise ParameterError(message("The short memory for the requested 'tol'", f"at most {_MAX_MEMORY} samples",
+                                         f"> {_MAX_MEMORY}", "relax tol or raise the high-pass corner."))
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (mid, hi) if err(mid) > tol else (lo, mid)
+    return hi
 
 
 def gl_derivative(signal, h: float, lam: float, memory: int | None = None) -> np.ndarray:
