@@ -23,7 +23,7 @@ analysis = "demo.oscillator"
 base = "base.toml"
 [sweep.grid]
 "oscillator.frequency" = ["5 Hz", "10 Hz", "15 Hz", "1200 rpm"]
-"oscillator.damping_ratio" = [0.02, 0.2, -1.0]
+"oscillator.damping_ratio" = [0.02, 0.2, 0.5]
 """
 
 
@@ -46,7 +46,7 @@ def test_sweep_writes_store_data_summary_and_report(tmp_path):
     for name in ("store/manifest.json", "sweep.nc", "summary.json", "report.html"):
         assert (out / name).exists(), name
     summary = json.loads((out / "summary.json").read_text())
-    assert (summary["n_points"], summary["n_ok"], summary["n_failed"]) == (12, 8, 4)
+    assert (summary["n_points"], summary["n_ok"], summary["n_failed"]) == (12, 12, 0)
     assert summary["points_per_s"] > 0 and summary["analysis"] == "demo.oscillator"
     ds = SweepResult.load(out / "sweep.nc").data
     # reference: X = (F/k) / sqrt((1 - r^2)^2 + (2 zeta r)^2), wn = 100 rad/s
@@ -57,7 +57,41 @@ def test_sweep_writes_store_data_summary_and_report(tmp_path):
     np.testing.assert_allclose(ds["amplitude_m"].sel({"oscillator.damping_ratio": 0.2}).values,
                                amp, rtol=1e-12)
     html = (out / "report.html").read_text()
-    assert "<img" in html and "Failed points" in html
+    assert "<img" in html and "Failed points" not in html
+
+
+def test_a_bad_grid_value_is_one_error_and_nothing_runs(tmp_path):
+    """Issue 16: a wrong value in the grid is one clear error (exit 2), not N failed points."""
+    cfg = _write(tmp_path, sweep=SWEEP.replace("0.5]", "-1.0]"))
+    out = tmp_path / "out"
+    r = _run(cfg, "--out", out, "--workers", "2")
+    assert r.exit_code == 2
+    lines = [ln for ln in r.output.splitlines() if ln.startswith("error:")]
+    assert len(lines) == 1 and "oscillator.damping_ratio = -1.0" in lines[0]
+    assert "Fix:" in lines[0] and not (out / "store").exists()
+
+
+def test_failed_points_exit_1_and_say_how_many_and_why(tmp_path):
+    """Issue 16: points failing at run time make the command fail loudly (exit 1) with the
+    count and the distinct errors, in the output, summary.json and the report."""
+    sweep = """
+[sweep]
+analysis = "demo.sleep"
+[sweep.grid]
+"demo.x" = [1.0, 2.0, 3.0, 4.0, 5.0]
+[base.demo]
+x = 0.0
+fail_above = 3.0
+"""
+    out = tmp_path / "out"
+    r = _run(_write(tmp_path, sweep=sweep), "--out", out, "--workers", "1")
+    assert r.exit_code == 1
+    assert "2 of 5 sweep points failed" in r.output and "fail_above" in r.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["n_failed"] == 2 and len(summary["failed_errors"]) == 2
+    assert {e["count"] for e in summary["failed_errors"]} == {1}
+    html = (out / "report.html").read_text()
+    assert "Failed points" in html and "--retry-failed" in html
 
 
 def test_rerun_resumes_and_no_resume_starts_over(tmp_path):

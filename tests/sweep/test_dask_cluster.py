@@ -98,10 +98,11 @@ def _scheduler_idle(address: str, timeout: float = 30.0) -> None:
 
 
 def test_cluster_sweep_equals_serial(cluster, tmp_path):
+    # validate=False: the negative damping column fails at run time, on the workers
     serial = run_sweep("demo.oscillator", GRID, tmp_path / "a", base=BASE, workers=1,
-                       progress=False)
+                       progress=False, validate=False)
     dist = run_sweep("demo.oscillator", GRID, tmp_path / "b", base=BASE, scheduler=cluster,
-                     batch_size=4, progress=False)
+                     batch_size=4, progress=False, validate=False)
     a = dist.data.attrs
     assert a["run_backend"] == "dask" and a["run_workers"] == 2 and a["run_tasks"] == 9
     for name in ("amplitude_m", "phase_rad", "response_m"):

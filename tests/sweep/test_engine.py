@@ -35,9 +35,9 @@ def _calls(log_dir: Path) -> list[dict]:
 
 def test_pool_equals_serial_equals_analytic(tmp_path):
     serial = run_sweep("demo.oscillator", GRID, tmp_path / "a", base=BASE, workers=1,
-                       progress=False)
+                       progress=False, validate=False)
     pool = run_sweep("demo.oscillator", GRID, tmp_path / "b", base=BASE, workers=2,
-                     progress=False, batch_size=5)
+                     progress=False, batch_size=5, validate=False)
     assert pool.data.attrs["run_backend"] == "processes" and pool.data.attrs["run_tasks"] == 8
     for name in ("amplitude_m", "phase_rad", "response_m"):
         np.testing.assert_array_equal(pool.data[name].values, serial.data[name].values)
@@ -55,9 +55,18 @@ def test_pool_equals_serial_equals_analytic(tmp_path):
                   ) or np.isnan(ds["amplitude_m"]).any()
 
 
+def test_a_bad_grid_value_is_one_error_before_any_point_runs(tmp_path):
+    """Issue 16: the grid is checked with the analysis's own checks before running."""
+    with pytest.raises(ParameterError, match=r"oscillator.damping_ratio = -0.1.*before running"):
+        run_sweep("demo.oscillator", GRID, tmp_path / "s", base=BASE, workers=2,
+                  progress=False)
+    assert not (tmp_path / "s" / "manifest.json").exists()
+
+
 def test_failing_points_are_recorded_and_do_not_stop_the_sweep(tmp_path):
+    # validate=False: the bad value reaches the points and fails there, at run time
     res = run_sweep("demo.oscillator", GRID, tmp_path / "s", base=BASE, workers=2,
-                    progress=False)
+                    progress=False, validate=False)
     ds = res.data
     neg = ds.sel({"oscillator.damping_ratio": -0.1})
     assert (neg["status"] == "failed").all() and np.isnan(neg["amplitude_m"]).all()
@@ -70,10 +79,10 @@ def test_failing_points_are_recorded_and_do_not_stop_the_sweep(tmp_path):
     assert len(res.failures()) == 12 and res.failures()[0]["oscillator.damping_ratio"] == -0.1
     # failed points are finished: a rerun computes nothing; retry_failed computes them again
     again = run_sweep("demo.oscillator", GRID, tmp_path / "s", base=BASE, workers=1,
-                      progress=False)
+                      progress=False, validate=False)
     assert again.summary()["points_computed"] == 0
     retry = run_sweep("demo.oscillator", GRID, tmp_path / "s", base=BASE, workers=1,
-                      progress=False, retry_failed=True)
+                      progress=False, retry_failed=True, validate=False)
     assert retry.summary()["points_computed"] == 12
 
 

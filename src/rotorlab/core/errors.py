@@ -32,6 +32,11 @@ class UnstableError(RuntimeError):
     """A system is unstable where stability was required (diverging simulation, bad controller)."""
 
 
+class PointsFailedError(RuntimeError):
+    """Points of a sweep (or simulations of a data set) failed: the message says how many,
+    the first distinct errors and what to do; the finished points stay in the store."""
+
+
 def message(what: str, expected: str, got: object, fix: str) -> str:
     """Compose an error message of the standard shape.
 

@@ -155,7 +155,7 @@ def coastup_features(result, *, station: str = "disk", direction: str = "v",
         x = add_noise(x, float(snr_db), rng=seed)
     fs = result.sample_rate_hz
     spin = result.data.spin_speed_hz.values
-    spec = spectrogram(x, fs, window_s=window_s, overlap=overlap, fmax=fs / 2.0, spin_hz=spin,
+    spec = spectrogram(x, fs, window_s=window_s, overlap=overlap, fmax_hz=fs / 2.0, spin_hz=spin,
                        db=False)
     sp = spec.data.spin_speed_hz.values
     tt = spec.data.time_s.values
@@ -385,10 +385,8 @@ def make_coastup_dataset(n: int, random_state=None, *, store_dir: str | Path | N
     store = store_dir if store_dir is not None else tempfile.mkdtemp(prefix="coastup-")
     res = run_sweep("rotorlab.diagnosis.coastup:_dataset_point", grid, store, base=full,
                     workers=workers, progress=False)
-    ds = res.data
-    if int(ds.attrs.get("n_failed", 0)):
-        raise ParameterError(f"{int(ds.attrs['n_failed'])} coast-up simulations failed: "
-                             f"{res.failures()[:2]}. Fix: check the configuration.")
+    ds = res.raise_for_failures("The coast-up simulations",
+                                "check the configuration; the first error says which.").data
     X = np.asarray(ds["features"].values, float)
     y = np.array([p["point_id"].split("-", 1)[1] for p in pts])
     return X, y

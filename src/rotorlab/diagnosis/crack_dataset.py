@@ -169,11 +169,8 @@ def features_of_cases(cases, *, store_dir=None, workers: int | None = None,
     try:
         res = run_sweep("rotorlab.diagnosis.crack_dataset:_sweep_entry", grid, store_dir,
                         workers=workers, batch_size=batch_size, progress=False)
-        fails = res.failures()
-        if fails:
-            raise ParameterError(message("The run-up simulations", "all successful",
-                                         f"{len(fails)} failed, first: {fails[0]}",
-                                         "check the case parameters."))
+        res.raise_for_failures("The crack-detection run-up simulations",
+                               "check the case parameters; the first error says which.")
         ds = res.data
         X = np.column_stack([np.asarray(ds[nm].values, float).ravel() for nm in FEATURES])
         wall = np.asarray(ds["wall_time_s"].values, float).ravel()

@@ -91,6 +91,8 @@ def regime_map(speeds_hz: Sequence[Any], clearances: Sequence[Any], *,
                  "crack.depth_ratio": [float(c) for c in crack_depths]})
     res = run_sweep(SWEEP_TARGET, grid, store_dir, base=_full_base(base), workers=workers,
                     scheduler=scheduler, progress=progress, resume=resume)
+    res.raise_for_failures("The regime map", "correct the cause and rerun: the finished points "
+                           "are kept in the store and are not computed again.")
     return RegimeMapResult(res.data)
 
 
@@ -183,6 +185,7 @@ def chapter4_cases(*, store_dir: str | Path, base: Mapping[str, Any] | None = No
     grid = Grid.from_points([c[2] for c in chosen])
     res = run_sweep(SWEEP_TARGET, grid, store_dir, base=_full_base(base), workers=workers,
                     progress=progress)
+    res.raise_for_failures("The chapter-4 regime cases")
     return [c[0] for c in chosen], res.data
 
 

@@ -148,6 +148,18 @@ def build_setup(cfg: dict):
     return setup, rub, crack
 
 
+def validate_config(config: Mapping[str, Any]) -> None:
+    """The input checks of :func:`regime_point` / :func:`coastup_point` without simulating
+    (used to check a sweep grid before it runs).
+
+    Raises
+    ------
+    ParameterError
+        Unknown keys or values outside their ranges.
+    """
+    build_setup(merge_config(config))
+
+
 def simulate_steady(cfg: dict):
     """Simulate the configured rotor at constant speed; returns (t, x, y, setup, rub)."""
     from rotorlab.rotor.runup import ConstantProfile, RunupSpec, simulate_runup

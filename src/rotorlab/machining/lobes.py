@@ -261,11 +261,8 @@ def compute_lobes(spec: LobesSpec, store_dir=None, workers: int = 1) -> Machinin
         key = f"lobes.process.{name}"
         res = run_sweep("rotorlab.machining.lobes:sweep_point", Grid({key: values}), store_dir,
                         base=base, workers=workers, progress=False)
-        ds = res.data
-        fails = res.failures()
-        if fails:
-            raise ParameterError(message("The lobe sweep", "every point computed", fails[0]["error"],
-                                         "fix the process parameters of the failing value."))
+        ds = res.raise_for_failures("The lobe sweep", "fix the process parameters of the "
+                                    "failing value.").data
         order = [int(np.argmin(np.abs(ds[key].values - v))) for v in values]
         depth = np.asarray(ds["min_depth_m"].values, float)[order]
         freq = np.asarray(ds["chatter_frequency_hz"].values, float)[order]

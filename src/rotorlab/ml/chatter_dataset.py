@@ -161,11 +161,8 @@ def simulate_dataset(depths_m=THESIS_DEPTHS_M, speeds_rpm=THESIS_SPEEDS_RPM, *, 
     try:
         res = run_sweep("rotorlab.ml.chatter_dataset:simulate_point", grid, store_dir, base=base,
                         workers=workers, progress=False)
-        fails = res.failures()
-        if fails:
-            raise ParameterError(message("The chatter dataset sweep", "every point simulated",
-                                         fails[0]["error"], "check the process parameters."))
-        ds = res.data.load()
+        ds = res.raise_for_failures("The chatter dataset sweep",
+                                    "check the process parameters.").data.load()
     finally:
         if tmp is not None:
             tmp.cleanup()

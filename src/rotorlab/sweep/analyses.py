@@ -53,6 +53,43 @@ ANALYSES: dict[str, str] = {
 }
 
 
+#: Analysis target -> "module:function" of its validator: the analysis's own input parsing
+#: without the computation (raises ParameterError); used to check a grid before it runs.
+VALIDATORS: dict[str, str] = {
+    "rotorlab.rotor.runup.config:sweep_metrics": "rotorlab.rotor.runup.config:inputs_from_dict",
+    "rotorlab.rotor.modal:sweep_metrics": "rotorlab.rotor.modal:validate_sweep_config",
+    "rotorlab.stability.lobes:sweep_metrics": "rotorlab.stability.lobes:validate_sweep_config",
+    "rotorlab.diagnosis.sweep_points:regime_point":
+        "rotorlab.diagnosis.sweep_points:validate_config",
+    "rotorlab.diagnosis.sweep_points:coastup_point":
+        "rotorlab.diagnosis.sweep_points:validate_config",
+    "rotorlab.sweep.analyses:demo_oscillator": "rotorlab.sweep.analyses:demo_oscillator",
+}
+
+
+def validator_for(func: Callable | str) -> Callable[[dict], Any] | None:
+    """The input check of an analysis (``None`` if it has none).
+
+    A registered name or ``"module:function"`` path is looked up in :data:`VALIDATORS`; a
+    callable may carry its own as a ``validate`` attribute.
+
+    Examples
+    --------
+    >>> check = validator_for("demo.oscillator")
+    >>> check({"oscillator": {"stiffness": -1.0, "frequency": "5 Hz"}})  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    rotorlab.core.errors.ParameterError: The 'oscillator.stiffness' ...
+    """
+    if callable(func) and not isinstance(func, str):
+        return getattr(func, "validate", None)
+    target = VALIDATORS.get(target_of(func))
+    if target is None:
+        return None
+    mod_name, _, attr = target.partition(":")
+    return getattr(importlib.import_module(mod_name), attr)
+
+
 def register(name: str, target: str) -> None:
     """Register (or replace) a named analysis ``name -> "module:function"``.
 

@@ -57,7 +57,7 @@ from typing import Any
 
 import numpy as np
 
-from rotorlab.core.errors import ParameterError, message
+from rotorlab.core.errors import ParameterError, PointsFailedError, message
 from rotorlab.core.result import Result
 from rotorlab.sweep.grid import Grid, apply_overrides, check_paths, unflatten
 from rotorlab.sweep.store import PointRecord, SweepStore, netcdf_engine, store_lock
@@ -396,6 +396,48 @@ def _resolve(func: Callable | str) -> tuple[Callable, str]:
     return fn, identity
 
 
+def validate_grid(func: Callable | str, grid: Grid, base: Mapping[str, Any] | None) -> None:
+    """Check every value of every grid axis with the analysis's own input checks, before any
+    point runs (issue 16: a wrong unit in a grid was N failed points, not one error).
+
+    Each axis value is applied to the base (the other axes at their first value) and given to
+    the analysis's validator (:func:`rotorlab.sweep.analyses.validator_for`: the same spec
+    parsing the analysis does, without computing). Functions without a validator are not
+    checked here.
+
+    Raises
+    ------
+    ParameterError
+        Naming the axis, the value and the spec's own message.
+    """
+    from rotorlab.sweep.analyses import validator_for
+
+    check = validator_for(func)
+    if check is None:
+        return
+    axes = grid.axes
+    # Each value goes into the base alone when the base itself passes (so the error names the
+    # right axis); otherwise the other axes take their first grid values.
+    first = {name: values[0] for name, values in axes.items()}
+    if base is not None:
+        try:
+            check(apply_overrides(base, {}))
+            first = {}
+        except ParameterError:
+            pass
+    for group in grid.groups:  # zipped axes (and explicit point lists) advance together
+        for i in range(min(len(axes[group[0]]), MAX_VALIDATED_PER_AXIS)):
+            point = {**first, **{name: axes[name][i] for name in group}}
+            config = apply_overrides(base, point) if base is not None else unflatten(point)
+            try:
+                check(config)
+            except ParameterError as exc:
+                where = ", ".join(f"{name} = {axes[name][i]!r}" for name in group)
+                raise ParameterError(
+                    f"The sweep grid value {where} is not valid for this analysis (checked "
+                    f"before running any point): {exc}") from None
+
+
 def _show_progress(progress: bool | str) -> bool:
     if progress == "always":
         return True
@@ -408,7 +450,8 @@ def run_sweep(func: Callable | str, grid: Grid, store_dir: str | Path, *,
               base: Mapping[str, Any] | None = None, batch_size: int | None = None,
               workers: int | None = None, scheduler: Any = None,
               progress: bool | str = True, resume: bool = True, force: bool = False,
-              retry_failed: bool = False, mp_context: str | None = None) -> SweepResult:
+              retry_failed: bool = False, mp_context: str | None = None,
+              validate: bool = True) -> SweepResult:
     """Evaluate ``func`` at every point of ``grid``, storing each finished batch on disk.
 
     Parameters
@@ -445,6 +488,10 @@ def run_sweep(func: Callable | str, grid: Grid, store_dir: str | Path, *,
         Compute again the points recorded as failed.
     mp_context : str, optional
         Multiprocessing start method for the local pool (``"fork"``, ``"spawn"``...).
+    validate : bool
+        Check every grid value with the analysis's own input checks before any point runs
+        (:func:`validate_grid`); False leaves it to each point (a bad value is then a failed
+        point, recorded with its message).
 
     Returns
     -------
@@ -469,6 +516,8 @@ def run_sweep(func: Callable | str, grid: Grid, store_dir: str | Path, *,
     if base is not None:
         base = copy.deepcopy(dict(base))
         check_paths(base, grid.names)
+    if validate:
+        validate_grid(func, grid, base)
     t_start = time.perf_counter()
     with store_lock(store_dir):
         store = SweepStore.open(store_dir, grid=grid, function=identity, base=base,
@@ -502,6 +551,7 @@ def run_sweep(func: Callable | str, grid: Grid, store_dir: str | Path, *,
         "run_backend": backend.kind if backend else "none",
         "run_workers": backend.slots if backend else 0,
         "run_scheduler": (backend.address or "") if backend else "",
+        "run_store": str(Path(store_dir).resolve()),
     })
     return SweepResult(ds)
 
@@ -661,8 +711,37 @@ class SweepResult(Result):
             out.append(row)
         return out
 
+    def distinct_errors(self, n: int = 5) -> list[dict[str, Any]]:
+        """The first ``n`` distinct error messages of the failed points, with their counts
+        (most frequent first)."""
+        errors = self.data["error"].values.ravel()[self.data["status"].values.ravel() == "failed"]
+        counts = collections.Counter(str(e) for e in errors)
+        return [{"error": e, "count": c} for e, c in counts.most_common(n)]
+
+    def failure_message(self) -> str | None:
+        """One paragraph on the failed points (how many, the distinct errors), or None."""
+        s = self.summary()
+        if not s["n_failed"]:
+            return None
+        errs = "; ".join(f"{d['count']} x {d['error']}" for d in s["failed_errors"])
+        return (f"{s['n_failed']} of {s['n_points']} sweep points failed. First distinct "
+                f"errors: {errs}")
+
+    def raise_for_failures(self, what: str = "The sweep",
+                           fix: str = "correct the cause and run again (finished points are "
+                           "kept in the store).") -> SweepResult:
+        """Raise :class:`~rotorlab.core.errors.PointsFailedError` if any point failed (for
+        callers that need every point); return ``self`` otherwise."""
+        msg = self.failure_message()
+        if msg is not None:
+            store = self.data.attrs.get("run_store", "")
+            where = f" The store is {store}." if store else ""
+            raise PointsFailedError(f"{what}: {msg}.{where} Fix: {fix}")
+        return self
+
     def summary(self) -> dict[str, Any]:
-        """Points done/failed/pending, throughput of this run, range of scalar metrics."""
+        """Points done/failed/pending, throughput of this run, range of scalar metrics,
+        the first distinct errors of the failed points."""
         a = self.data.attrs
         out = {"kind": self.kind, "function": a.get("function"),
                "n_points": int(a.get("n_points", 0)), "n_ok": int(a.get("n_ok", 0)),
@@ -676,6 +755,7 @@ class SweepResult(Result):
                "dims": {d: int(n) for d, n in self.data.sizes.items()
                         if d in self.data["status"].dims},
                "metrics": {}}
+        out["failed_errors"] = self.distinct_errors() if out["n_failed"] else []
         ok = self.data["status"] == "ok"
         for name in self.scalar_metrics:
             v = self.data[name].where(ok).values
