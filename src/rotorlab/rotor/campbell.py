@@ -285,6 +285,12 @@ def campbell(model: LinearRotorModel, speeds_hz: Sequence[float], n_modes: int =
                                      list(np.atleast_1d(s)), "give e.g. speeds_hz = [0, 10, 20]."))
     if n_modes < 1:
         raise ParameterError(message("The 'n_modes'", "an integer >= 1", n_modes, "ask for >= 1 mode."))
+    from rotorlab.core import budget
+
+    budget.check(budget.eigen_solves(
+        f"The Campbell diagram of '{model.name}' ({len(s)} speeds, {model.n_dof} DOFs)",
+        2 * model.n_dof, len(s), "use fewer speeds (41-200 draw a smooth diagram) or fewer "
+        "shaft elements."))
     n_cand = n_modes + max(4, n_modes // 2)
     ns, nm = len(s), n_modes
     freq = np.full((ns, nm), np.nan)

@@ -372,6 +372,11 @@ def modal_analysis(model: LinearRotorModel, n_modes: int = 6, omega: float = 0.0
     if plane == "auto":
         plane = "v" if planes_uncoupled(model) else None
     n_avail = len(plane_indices(model, plane)) if plane else model.n_dof
+    from rotorlab.core import budget
+
+    budget.check(budget.eigen_solves(f"The modal analysis of '{model.name}' ({model.n_dof} DOFs)",
+                                     2 * model.n_dof, 2, "use fewer shaft elements "
+                                     "(n_elements) or a reduced model."))
     freqs, shapes, _ = undamped_modes(model, min(n_modes, n_avail), plane=plane)
     lam, _ = damped_modes(model, omega, 2 * n_modes)
     nm = len(freqs)

@@ -28,6 +28,17 @@ from rotorlab.rotor.spec import POSITION_TOL, RotorSpec
 NODE_DOFS = ("u", "v", "rot_u", "rot_v")
 
 
+def _check_size(spec: RotorSpec, n_dof: int) -> None:
+    """Refuse a mesh whose dense matrices (M, C, G, K and a work copy) exhaust the memory."""
+    from rotorlab.core import budget
+
+    n_el = sum(s.n_elements for s in spec.shaft)
+    budget.check(budget.dense_matrices(
+        f"The FE model of '{spec.name}' ({n_el} shaft elements, {n_dof} DOFs)", n_dof, 5,
+        "use fewer shaft elements: n_elements of 2-20 per section is usual (the thesis rotor "
+        "has 30 in all).", seconds=5e-5 * n_el))
+
+
 def build_fe_model(spec: RotorSpec, *, omit_bearings: Sequence[str] = ()) -> LinearRotorModel:
     """Build the linear finite-element rotor model.
 
@@ -92,10 +103,13 @@ def build_fe_model(spec: RotorSpec, *, omit_bearings: Sequence[str] = ()) -> Lin
     if unknown:
         raise ParameterError(message("The bearings in 'omit_bearings'", f"among {names}",
                                      unknown, "name bearings of the rotor spec."))
+    n_guess = 4 * (sum(s.n_elements for s in spec.shaft) + 1)  # before meshing: no big lists
+    _check_size(spec, n_guess)
     z, elem_sec = spec.mesh()
     n_nodes = len(z)
     pedestals = [b for b in spec.bearings if b.pedestal is not None]
     n_dof = 4 * n_nodes + 2 * len(pedestals)
+    _check_size(spec, n_dof)
     M = np.zeros((n_dof, n_dof))
     C = np.zeros_like(M)
     G = np.zeros_like(M)

@@ -297,6 +297,88 @@ def _static_state(P, n, n_state, gain):
     return y
 
 
+def highest_frequency(model) -> float:
+    """Highest undamped natural frequency of the linear model (rad/s), for step estimates.
+
+    Exact (eigenvalues of ``M^-1 K``) up to 400 DOFs, else the Gershgorin bound
+    ``max_i sum_j |K_ij| / M_ii`` on ``omega^2`` (an upper bound for a diagonal ``M``).
+    """
+    M = np.asarray(model.M, float)
+    K = np.asarray(model.K, float)
+    n = M.shape[0]
+    if n <= 400:
+        try:
+            w2 = np.linalg.eigvals(np.linalg.solve(M, K))
+            return float(np.sqrt(np.max(np.abs(w2))))
+        except np.linalg.LinAlgError:
+            pass
+    d = np.abs(np.diag(M))
+    d[d == 0] = np.inf
+    return float(np.sqrt(np.max(np.sum(np.abs(K), axis=1) / d)))
+
+
+def runup_steps(model, spec: RunupSpec) -> float:
+    """Rough number of integrator steps of a run-up (see :func:`estimate_runup`)."""
+    _, w = spec.profile.breakpoints()
+    f_spin = float(np.max(np.abs(w))) if len(w) else 0.0
+    return spec.end_time * max(highest_frequency(model) / 3.5, 10.0 * f_spin, 1.0)
+
+
+def estimate_runup(model, spec: RunupSpec, n_channels: int, *, n_balls: int = 0,
+                   what: str = "The run-up"):
+    """Estimate and check the cost of a run-up before it runs (:mod:`rotorlab.core.budget`).
+
+    Steps: the explicit DOP853 step is bounded by its stability limit, about
+    ``3.5 / omega_max`` on the imaginary axis (Hairer & Wanner, *Solving ODEs II*, section
+    IV.2), and accuracy asks for at least 10 steps per period of the fastest spin speed;
+    on the chapter-3 DMSDM (0 -> 60 Hz in 15 s) this predicts 1.0e5 steps against 9.7e4
+    taken. Time per step: 13 right-hand sides of ``4 (2 n_dof)^2`` flop, 0.3 us overhead
+    and 0.1 us per ball (45 us predicted, 34 us measured on the chapter-3 run-up).
+
+    Parameters
+    ----------
+    model : LinearRotorModel
+        The rotor model.
+    spec : RunupSpec
+        The run.
+    n_channels : int
+        Output channels (state components recorded at every sample).
+    n_balls : int
+        Balls of the nonlinear bearings (each costs a contact-force evaluation).
+    what : str
+        The request's name in messages.
+
+    Returns
+    -------
+    Estimate
+
+    Raises
+    ------
+    ParameterError
+        If the outputs would exhaust the memory, the step budget ``max_steps`` is far too
+        small for the run, or (on the CLI, without ``--yes``) it would run for hours.
+    """
+    from rotorlab.core import budget
+
+    t_end = spec.end_time
+    n_samp = t_end * spec.sample_rate_hz + 1
+    steps = runup_steps(model, spec)
+    n = model.n_dof
+    sps = 13 * (4.0 * (2 * n) ** 2 / budget.FLOPS + 3e-7 + 1e-7 * n_balls)
+    fix = ("shorten duration_s or lower sample_rate_hz" if n_samp * n_channels > 1e8
+           else "shorten duration_s, or use a reduced model (fewer DOFs)")
+    est = budget.time_steps(what, min(steps, spec.max_steps), 2 * n, fix + ".",
+                            stored_values=n_samp * (n_channels + 3), seconds_per_step=sps)
+    budget.check(est)
+    if steps > 2 * spec.max_steps:
+        raise ParameterError(message(
+            f"{what}: the step budget max_steps", f"enough for the about {steps:.2g} steps the "
+            f"run needs (highest natural frequency {highest_frequency(model) / (2 * np.pi):.4g} Hz)",
+            spec.max_steps, "shorten duration_s or raise max_steps (each step takes about "
+            f"{sps * 1e6:.2g} us)."))
+    return est
+
+
 def simulate_runup(model, spec: RunupSpec, *, bearing: BallBearingSpec | None = None,
                    crack=None, controller: FeedbackControllerSpec | None = None,
                    external: ExternalForce | None = None, progress: bool = False,
@@ -381,6 +463,11 @@ def simulate_runup(model, spec: RunupSpec, *, bearing: BallBearingSpec | None = 
         parts.update(ext_p=np.array([external.t0, 1.0 / external.sample_rate_hz]),
                      ext_f=external.forces,
                      ext_idx=np.array([_dof_index(model, s) for s in external.targets], np.int64))
+    n_balls = int(parts["b_i"][:, 4].sum()) if "b_i" in parts else 0
+    n_sel_guess = 2 * len(spec.output_stations or model.stations) * (2 if rubs else 1) + (
+        0 if controller is None else len(controller.sensors) + len(controller.A))
+    estimate_runup(model, spec, n_sel_guess, n_balls=n_balls,
+                   what=f"The run-up of '{model.name}' ({spec.end_time:g} s simulated)")
     gravity = np.asarray(model.gravity, float) if spec.gravity else np.zeros(n)
     tabs = profile_tables(spec.profile)
     P = _k.pack(np.asarray(model.M, float), C, np.asarray(model.G, float),

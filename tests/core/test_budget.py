@@ -1,0 +1,140 @@
+"""Cost estimates and the one policy of rotorlab.core.budget (issue 16: sizes checked first).
+
+References: /proc/meminfo and os.sysconf for the memory; the integrator's own step count for
+the run-up step estimate; for the refusals, that they happen at once (no allocation: the
+requests below would need terabytes or run for days).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+import pytest
+
+from rotorlab.core import budget
+from rotorlab.core.budget import Estimate, check, confirm_long
+from rotorlab.core.errors import ParameterError
+
+
+def _est(mem=1e6, sec=1.0):
+    return Estimate("The test request", memory_bytes=mem, seconds=sec, counts="3 things",
+                    fix="ask for less.")
+
+
+def test_available_memory_is_between_zero_and_physical_memory():
+    avail = budget.available_memory_bytes()
+    phys = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    assert avail is not None and 0 < avail <= phys
+
+
+def test_memory_beyond_the_available_share_is_refused_with_the_standard_message():
+    check(_est(mem=0.79e9), available=10**9)
+    with pytest.raises(ParameterError) as ei:
+        check(_est(mem=0.81e9), available=10**9)
+    msg = str(ei.value)
+    assert msg.startswith("The test request must be small enough")
+    assert "Got a request needing about 772.5 MiB (3 things)" in msg
+    assert msg.endswith("Fix: ask for less.")
+
+
+def test_long_runs_need_yes_only_on_the_command_line():
+    long = _est(sec=budget.LONG_RUN_S * 2)
+    check(long)  # from Python: nothing is asked
+    with confirm_long(True):
+        check(long)
+    with confirm_long(False):
+        check(_est(sec=budget.LONG_RUN_S / 2))
+        with pytest.raises(ParameterError, match="pass --yes to run it anyway"):
+            check(long)
+    check(long)  # the context is reset
+
+
+def test_estimates_combine_in_sequence_and_in_parallel():
+    e = _est(mem=10.0, sec=2.0)
+    assert (e + _est(mem=30.0, sec=1.0)).memory_bytes == 30.0
+    assert (e + _est(mem=30.0, sec=1.0)).seconds == 3.0
+    p = e.times(8, parallel=2)
+    assert (p.memory_bytes, p.seconds) == (20.0, 8.0)
+
+
+def test_dense_matrix_and_eigen_estimates_count_bytes():
+    # 5 float64 matrices of 1000 x 1000 = 4e7 bytes exactly
+    assert budget.dense_matrices("x", 1000, 5, "f").memory_bytes == 4e7
+    e = budget.eigen_solves("x", 100, 10, "f")
+    assert e.memory_bytes == 6 * 16 * 100**2
+    assert e.seconds == pytest.approx(10 * 25 * 100**3 / budget.FLOPS)
+
+
+def test_formatting():
+    assert budget.format_bytes(1536) == "1.5 KiB"
+    assert budget.format_seconds(7200) == "2 h"
+    assert budget.format_seconds(86400 * 10) == "10 days"
+
+
+def _fe_spec(n_elements):
+    from rotorlab.rotor.spec import RotorSpec
+
+    return RotorSpec(material={"rho": 7800, "E": 210e9},
+                     shaft=[{"length": 1.0, "diameter": 0.04, "n_elements": n_elements}],
+                     bearings=[{"name": "b1", "position": 0, "kxx": 1e8},
+                               {"name": "b2", "position": 1.0, "kxx": 1e8}])
+
+
+def test_fe_model_with_a_million_elements_is_refused_before_meshing():
+    # Regression (issue 16): n_elements = 1000000 raised MemoryError after a long wait.
+    from rotorlab.rotor.fe import build_fe_model
+
+    t0 = time.perf_counter()
+    with pytest.raises(ParameterError, match="use fewer shaft elements"):
+        build_fe_model(_fe_spec(1_000_000))
+    assert time.perf_counter() - t0 < 1.0
+    assert build_fe_model(_fe_spec(4)).n_dof == 20
+
+
+def test_campbell_with_ten_million_speeds_is_refused_before_any_solve():
+    from rotorlab.rotor.campbell import campbell
+    from rotorlab.rotor.fe import build_fe_model
+
+    model = build_fe_model(_fe_spec(4))
+    with confirm_long(False), pytest.raises(ParameterError, match="use fewer speeds"):
+        campbell(model, np.linspace(0, 60, 10_000_000), 2)
+
+
+def test_cli_speeds_meet_the_modal_table_limit():
+    from rotorlab.cli.modal import parse_speeds
+
+    with pytest.raises(ParameterError, match="limits of n_speeds in the \\[modal\\] table"):
+        parse_speeds("0:60:10000000")
+    assert parse_speeds("0:60:2000")[-1] == 60.0
+
+
+@pytest.mark.parametrize("stiffness", [1e5, 1e10])
+def test_runup_step_estimate_within_a_factor_3_of_the_steps_taken(stiffness):
+    # Reference: the number of steps the DOP853 kernel actually accepts (accuracy-limited
+    # soft shaft, stability-limited stiff shaft).
+    from rotorlab.rotor.runup.jeffcott import jeffcott_model
+    from rotorlab.rotor.runup.profile import ChirpProfile
+    from rotorlab.rotor.runup.simulate import RunupSpec, runup_steps, simulate_runup
+
+    model = jeffcott_model(stiffness=stiffness)
+    spec = RunupSpec(profile=ChirpProfile(start_hz=0, end_hz=30, duration_s=1.0), rtol=1e-9,
+                     sample_rate_hz=500, gravity=False, initial_state="zero")
+    taken = simulate_runup(model, spec).summary()["steps_accepted"]
+    assert 1 / 3 < runup_steps(model, spec) / taken < 3
+
+
+def test_runup_of_a_million_seconds_is_refused_before_it_runs():
+    # Regression (issue 16): a run-up of 1e6 s raised MemoryError (1e9 samples).
+    from rotorlab.rotor.runup.jeffcott import jeffcott_model
+    from rotorlab.rotor.runup.profile import ConstantProfile
+    from rotorlab.rotor.runup.simulate import RunupSpec, simulate_runup
+
+    spec = RunupSpec(profile=ConstantProfile(speed_hz=30), duration_s=1e6, gravity=False)
+    t0 = time.perf_counter()
+    with pytest.raises(ParameterError, match="memory|max_steps"):
+        simulate_runup(jeffcott_model(), spec.replace(sample_rate_hz=1e6))
+    with pytest.raises(ParameterError, match="max_steps"):
+        simulate_runup(jeffcott_model(), spec.replace(sample_rate_hz=10.0))
+    assert time.perf_counter() - t0 < 2.0
