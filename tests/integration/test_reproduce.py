@@ -77,3 +77,37 @@ def test_machining_cases_run_and_report(tmp_path):
     f1 = 1.8751**2 / (2 * math.pi) * math.sqrt(E * (math.pi * d**4 / 64) / (rho * math.pi * d**2 / 4 * L**4))
     text = " ".join(r["ours"] for r in rows if "f1" in r["quantity"] or "frequenc" in r["quantity"])
     assert f"{f1:.1f}"[:4] in text, (f1, text)
+
+
+def test_a_failing_chapter_exits_1_and_says_what_to_do(tmp_path, monkeypatch):
+    """Issue 16: a failed chapter is named with its error and what to do (CLI, summary.json,
+    report), its traceback kept in OUT/<chapter>/error.log; --validation-md is not rewritten
+    with the chapter's rows missing. The failures are injected (a KeyError, as on the fresh
+    machine, and a points-failed error)."""
+    import rotorlab.cases.base as base
+    from rotorlab.core.errors import PointsFailedError
+
+    def broken(outdir, quick=False):
+        raise KeyError("No variable named 'label'")
+
+    def points(outdir, quick=False):
+        raise PointsFailedError("The regime map: 24 of 24 sweep points failed. First distinct "
+                                "errors: 24 x RuntimeError: boom. Fix: correct the cause.")
+
+    monkeypatch.setattr(base, "CHAPTERS", {"chapter3": "x:y", "chapter4": "x:z"})
+    monkeypatch.setattr(base, "load_chapter",
+                        lambda name: {"chapter3": broken, "chapter4": points}[name])
+    doc = tmp_path / "validation_doc.md"
+    doc.write_text("old rows\n")
+    res = CliRunner().invoke(app, ["reproduce", "--out", str(tmp_path / "o"),
+                                   "--validation-md", str(doc)])
+    assert res.exit_code == 1
+    assert "2 of 2 chapters failed" in res.output and "chapter3 (internal error)" in res.output
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    kinds = {f["chapter"]: f["kind"] for f in summary["failed"]}
+    assert kinds == {"chapter3": "internal error", "chapter4": "simulations failed"}
+    assert all(f["what_to_do"] for f in summary["failed"])
+    assert "KeyError" in (tmp_path / "o" / "chapter3" / "error.log").read_text()
+    html = (tmp_path / "o" / "report.html").read_text()
+    assert "What to do" in html and "24 of 24 sweep points failed" in html
+    assert doc.read_text() == "old rows\n"

@@ -111,6 +111,16 @@ def test_cluster_sweep_equals_serial(cluster, tmp_path):
     assert dist.summary()["n_failed"] == 12  # the negative damping column, as in serial
 
 
+def test_dask_workers_compile_numba_functions(cluster, tmp_path):
+    """Regression (issue 16): a dask sweep on a cold numba cache failed every point. Each
+    worker compiles a new function here; reference x**3."""
+    grid = Grid({"demo.x": [1.0, 2.0, 3.0, 4.0, 5.0]})
+    res = run_sweep("demo.numba", grid, tmp_path / "s", scheduler=cluster, batch_size=1,
+                    progress=False)
+    assert res.summary()["n_failed"] == 0, res.data["error"].values
+    np.testing.assert_allclose(res.data["x_cubed"].values, np.arange(1.0, 6.0) ** 3)
+
+
 def test_scheduler_from_environment(cluster, tmp_path, monkeypatch):
     monkeypatch.setenv("DASK_SCHEDULER_ADDRESS", cluster)
     res = run_sweep("demo.sleep", Grid({"demo.x": [1.0, 2.0]}), tmp_path / "s", progress=False)

@@ -262,19 +262,6 @@ def test_pool_workers_run_single_threaded(tmp_path):
     np.testing.assert_array_equal(res.data["numba"].values, 1.0)
 
 
-def compile_in_worker(config):
-    """Compile a new numba function inside the worker (what a cold numba cache does)."""
-    import numba
-
-    x = config["demo"]["x"]
-
-    @numba.njit(cache=False)
-    def cube(v):
-        return v * v * v
-
-    return {"cube": cube(x), "numba": numba.get_num_threads()}
-
-
 def test_compiling_in_a_limited_worker_works(tmp_path):
     """Regression (issue 16): the worker limit once set NUMBA_NUM_THREADS after numba was
     imported; numba re-reads the environment at every compilation and raised, so on a cold
@@ -283,11 +270,11 @@ def test_compiling_in_a_limited_worker_works(tmp_path):
     # workers inherit it, which is what made the environment change fatal
     grid = Grid({"demo.x": [1.0, 2.0, 3.0, 4.0]})
     for workers in (2, 1):
-        res = run_sweep(compile_in_worker, grid, tmp_path / f"s{workers}", workers=workers,
+        res = run_sweep("demo.numba", grid, tmp_path / f"s{workers}", workers=workers,
                         batch_size=2, progress=False)
         assert res.summary()["n_failed"] == 0, res.data["error"].values
-        np.testing.assert_allclose(res.data["cube"].values, np.array([1.0, 8.0, 27.0, 64.0]))
-    assert res.data["numba"].values.max() >= 1.0
+        np.testing.assert_allclose(res.data["x_cubed"].values, np.array([1.0, 8.0, 27.0, 64.0]))
+    assert res.data["numba_threads"].values.max() >= 1.0
 
 
 def crash_at_three(config):

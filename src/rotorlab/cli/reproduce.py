@@ -59,15 +59,12 @@ def register(app: typer.Typer) -> None:
             t0 = time.perf_counter()
             try:
                 res = load_chapter(ch)(out / ch, quick=quick)
-            except (*INPUT_ERRORS, *NUMERIC_ERRORS, ModuleNotFoundError) as exc:
-                summary["failed"].append({"chapter": ch, "error": f"{type(exc).__name__}: {exc}"})
-                report.section(ch, f"FAILED: {type(exc).__name__}: {exc}")
-                typer.echo(f"[reproduce] {ch} failed: {exc}", err=True)
-                continue
-            except Exception as exc:  # report, keep the other chapters
-                summary["failed"].append({"chapter": ch, "error": traceback.format_exc()})
-                report.section(ch, f"FAILED with an internal error: {exc!r}")
-                typer.echo(f"[reproduce] {ch} failed: {exc!r}", err=True)
+            except Exception as exc:  # report it, keep the other chapters
+                failure = _failure(ch, exc, out / ch)
+                summary["failed"].append(failure)
+                report.section(ch, f"FAILED ({failure['kind']}): {failure['error']}\n\n"
+                               f"What to do: {failure['what_to_do']}")
+                typer.echo(f"[reproduce] {ch} failed: {failure['error']}", err=True)
                 continue
             dt = time.perf_counter() - t0
             outputs.append(res)
@@ -76,11 +73,50 @@ def register(app: typer.Typer) -> None:
             if res.report is not None:
                 report.extend(res.report)
             typer.echo(f"[reproduce] {ch} done in {dt:.1f} s", err=True)
+        summary["n_chapters"], summary["n_failed"] = len(chapters), len(summary["failed"])
         write_summary(out / "summary.json", summary)
         path = report.write(out / "report.html")
         write_validation_md(out / "validation.md", outputs)
-        if validation_md is not None:
+        if validation_md is not None and not summary["failed"]:
             write_validation_md(validation_md, outputs)
         typer.echo(f"report: {path}")
         if summary["failed"]:
+            names = ", ".join(f"{f['chapter']} ({f['kind']})" for f in summary["failed"])
+            kept = (f" {validation_md} was not rewritten (it would lose the failed chapters' "
+                    "rows)." if validation_md is not None else "")
+            typer.echo(f"error: {len(summary['failed'])} of {len(chapters)} chapters failed: "
+                       f"{names}. Each failure and what to do is in {path} and "
+                       f"{out / 'summary.json'}; tracebacks in OUT/<chapter>/error.log.{kept}",
+                       err=True)
             raise typer.Exit(1)
+
+
+def _failure(chapter: str, exc: Exception, chapter_dir: Path) -> dict:
+    """Classify a chapter's failure and say what to do about it; the traceback goes to
+    ``chapter_dir/error.log``."""
+    from rotorlab.core.errors import PointsFailedError
+
+    chapter_dir.mkdir(parents=True, exist_ok=True)
+    log = chapter_dir / "error.log"
+    log.write_text(traceback.format_exc(), encoding="utf-8")
+    one_line = f"{type(exc).__name__}: {exc}".strip()
+    rerun = f"rotorlab reproduce --only {chapter}"
+    if isinstance(exc, PointsFailedError):
+        kind, todo = "simulations failed", (f"the message names the first distinct errors; "
+                                            f"fix the cause, then `{rerun}`.")
+    elif isinstance(exc, ModuleNotFoundError):
+        kind, todo = "missing package", ("install the optional extras: `pip install -c "
+                                         "constraints.txt -e \".[test,ml]\"`, then "
+                                         f"`{rerun}`.")
+    elif isinstance(exc, INPUT_ERRORS):
+        kind, todo = "bad bundled configuration", (f"the message names the field; `{rerun}` "
+                                                   f"after fixing it (traceback in {log}).")
+    elif isinstance(exc, NUMERIC_ERRORS):
+        kind, todo = "numerical trouble", (f"the message says where; see {log}, then `{rerun}`.")
+    elif isinstance(exc, MemoryError):
+        kind, todo = "out of memory", f"close other programs or run `{rerun} --quick`."
+    else:
+        kind, todo = "internal error", (f"this is a bug in rotorlab: please report it with "
+                                        f"{log} (the traceback); `{rerun}` repeats it alone.")
+    return {"chapter": chapter, "kind": kind, "error": one_line, "what_to_do": todo,
+            "log": str(log)}

@@ -12,6 +12,8 @@ Two analytic analyses are built in for tests and benchmarks:
 ``demo.oscillator``
     Steady-state response of a damped single-degree-of-freedom oscillator to a harmonic
     force (amplitude, phase, dynamic amplification and one sampled period).
+``demo.numba``
+    Compiles a new numba function in the worker (:mod:`rotorlab.sweep.numba_probe`).
 ``demo.sleep``
     Sleeps for a given time and returns ``x**2``; can log each call to a directory (used
     to count computations in resume tests).
@@ -50,6 +52,7 @@ ANALYSES: dict[str, str] = {
     "rub.coastup": "rotorlab.diagnosis.sweep_points:coastup_point",
     "demo.oscillator": "rotorlab.sweep.analyses:demo_oscillator",
     "demo.sleep": "rotorlab.sweep.analyses:demo_sleep",
+    "demo.numba": "rotorlab.sweep.numba_probe:demo_numba",
 }
 
 
