@@ -86,7 +86,15 @@ def discretise(plant, tables: dict, depth_m: float, dt: float, constant: bool) -
     Gu = np.empty((ns, nth, n, nu))
     Phi0 = np.empty((ns, n, n))
     Gu0 = np.empty((ns, n, nu))
-    for i in range(ns):
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(1):  # small matrices: threaded BLAS is much slower (NOTES.md)
+        _fill(plant, tables, width, dt, nth, Phi, q0, q1, Gu, Phi0, Gu0)
+    return {"Phi": Phi, "q0": q0, "q1": q1, "Gu": Gu, "Phi0": Phi0, "Gu0": Gu0, "width": width}
+
+
+def _fill(plant, tables, width, dt, nth, Phi, q0, q1, Gu, Phi0, Gu0):
+    for i in range(plant.n_s):
         A, Bf, Bu, Cd = plant.A[i], plant.Bf[i], plant.Bu[i], plant.Cd[i]
         P, G0, _ = step_integrals(A, dt)
         Phi0[i], Gu0[i] = P, G0 @ Bu
@@ -95,7 +103,6 @@ def discretise(plant, tables: dict, depth_m: float, dt: float, constant: bool) -
             Ac = A - np.outer(g, tables["chip_dir"][j] @ Cd)
             P, G0, G1 = step_integrals(Ac, dt)
             Phi[i, j], q0[i, j], q1[i, j], Gu[i, j] = P, G0 @ g, G1 @ g, G0 @ Bu
-    return {"Phi": Phi, "q0": q0, "q1": q1, "Gu": Gu, "Phi0": Phi0, "Gu0": Gu0, "width": width}
 
 
 def interpolate_tables(mats: dict, plant, s: float) -> dict:

@@ -74,6 +74,7 @@ def run_chunk(ip, fp, Phi, q0, q1, Gu, Phi0, Gu0, Cd, Cy, Ca, sidx, swt, sval,
     fa = np.zeros(nu)
     cur_i = np.zeros(nu)
     cur_v = np.zeros(nu)
+    gg = np.zeros(nu)
     fc = np.zeros(nf)
     xn = np.empty(n)
     xcn = np.empty(nc)
@@ -240,6 +241,7 @@ def run_chunk(ip, fp, Phi, q0, q1, Gu, Phi0, Gu0, Cd, Cy, Ca, sidx, swt, sval,
             if stiff == 1:
                 F -= k_x * g
             fa[a] = F
+            gg[a] = g
             cur_i[a] = ia
             cur_v[a] = va
         # ---- regenerative chip and the surface ring buffer ---------------------------------------
@@ -280,8 +282,9 @@ def run_chunk(ip, fp, Phi, q0, q1, Gu, Phi0, Gu0, Cd, Cy, Ca, sidx, swt, sval,
                     rec[ir, c + nu] = cur_i[a]
                     rec[ir, c + 2 * nu] = cur_v[a]
                     rec[ir, c + 3 * nu] = fa[a]
+                    rec[ir, c + 4 * nu] = gg[a]
                     c += 1
-                c += 3 * nu
+                c += 4 * nu
                 for a in range(nf):
                     if c < nrc:
                         rec[ir, c] = fc[a]

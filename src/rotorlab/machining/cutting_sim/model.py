@@ -176,8 +176,9 @@ class ProcessGeometry:
 
     At spindle angle ``theta`` the chip thickness is ``h = feed * feed_dir - chip_dir . (d(t) -
     d(t - T))`` (m), the width of cut ``b = depth * width_scale + width_offset`` (m) and the
-    cutting force ``F_cut = b * force_dir * h`` (N); ``T`` is one revolution.  Tables are
-    interpolated linearly (periodically) onto the simulation steps; ``n_theta = 1`` is constant.
+    cutting force ``F_cut = b * force_dir * h`` (N); ``T`` is one revolution.  Entry ``i`` is at
+    the angle ``2 pi i / n_theta`` from the start of the run; the tables are interpolated linearly
+    (periodically) onto the step midpoints; ``n_theta = 1`` is constant.
 
     Parameters
     ----------
@@ -239,13 +240,17 @@ class ProcessGeometry:
                    (self.chip_dir, self.force_dir, self.width_scale, self.width_offset, self.feed_dir))
 
     def on_steps(self, n_steps: int):
-        """Tables resampled onto ``n_steps`` angles ``2 pi k / n_steps`` (periodic linear)."""
+        """Tables resampled at the step midpoints ``2 pi (k + 1/2) / n_steps`` (periodic linear).
+
+        Each step holds the geometry of its midpoint, so a smooth revolution-periodic width or
+        direction is integrated to second order in the step.
+        """
         nt = self.n_theta
         if nt == 1:
             def rep(a):
                 return np.repeat(a[:1], n_steps, axis=0)
         else:
-            pos = np.arange(n_steps) * nt / n_steps
+            pos = (np.arange(n_steps) + 0.5) * nt / n_steps
             i0 = np.floor(pos).astype(int) % nt
             w = (pos - np.floor(pos))
             i1 = (i0 + 1) % nt

@@ -57,7 +57,7 @@ def reference_simulate(plant, geometry, speed_rpm, depth_m, feed_m_per_rev, *, d
     x = pr["x0"].copy()
     S_hist = np.zeros(n_steps)             # S_k for k >= 0; S = 0 before the start
     out = {k: [] for k in ("time_s", "d_m", "p_m", "h_m", "surface_error_m", "u_cmd_n", "current_a",
-                           "voltage_v", "f_act_n", "f_cut_n")}
+                           "voltage_v", "f_act_n", "gap_m", "f_cut_n")}
     xs = [x.copy()]
     M = interpolate_tables(mats, plant, 0.0)
     stopped = None
@@ -135,7 +135,7 @@ def reference_simulate(plant, geometry, speed_rpm, depth_m, feed_m_per_rev, *, d
             h = 0.0
             S_hist[k] = S_del0 - fe[j]
         for key, val in (("time_s", k * dt), ("d_m", d), ("p_m", p), ("h_m", h), ("surface_error_m", -S_hist[k]),
-                         ("u_cmd_n", u_cmd.copy()), ("current_a", amps), ("voltage_v", volt), ("f_act_n", f_act),
+                         ("u_cmd_n", u_cmd.copy()), ("current_a", amps), ("voltage_v", volt), ("f_act_n", f_act), ("gap_m", g),
                          ("f_cut_n", width[j] * tb["force_dir"][j] * h)):
             out[key].append(val)
         if in_cut:

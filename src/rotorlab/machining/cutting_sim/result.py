@@ -27,14 +27,15 @@ def build_result(pr, rec, rev, acc, code, done, seed) -> CuttingSimResult:
     c = 5
     sl = {}
     for name, size in (("d_m", nd), ("y", ny), ("u_cmd_n", nu), ("current_a", nu), ("voltage_v", nu),
-                       ("f_act_n", nu), ("f_cut_n", nf)):
+                       ("f_act_n", nu), ("gap_m", nu), ("f_cut_n", nf)):
         sl[name] = rec[:, c:c + size]
         c += size
     t = rec[:, 0]
     dims = {"d_m": "edge", "y": "sensor", "u_cmd_n": "actuator", "current_a": "actuator",
-            "voltage_v": "actuator", "f_act_n": "actuator", "f_cut_n": "force"}
+            "voltage_v": "actuator", "f_act_n": "actuator", "gap_m": "actuator",
+            "f_cut_n": "force"}
     units = {"d_m": "m", "y": "sensor units", "u_cmd_n": "N", "current_a": "A", "voltage_v": "V",
-             "f_act_n": "N", "f_cut_n": "N"}
+             "f_act_n": "N", "gap_m": "m", "f_cut_n": "N"}
     vars_ = {k: (("time_s", dims[k]), v, {"units": units[k]}) for k, v in sl.items()}
     vars_.update({
         "p_m": (("time_s",), rec[:, 1], {"units": "m", "long_name": "edge displacement along the chip"}),
@@ -107,7 +108,7 @@ class CuttingSimResult(Result):
     """Records (every ``record_every`` steps) and per-revolution statistics of a cutting run.
 
     ``data`` variables over ``time_s``: ``d_m`` (edge, m), ``y`` (sensor), ``u_cmd_n``,
-    ``current_a``, ``voltage_v``, ``f_act_n`` (actuator), ``f_cut_n`` (force, N), ``p_m``, ``h_m``,
+    ``current_a``, ``voltage_v``, ``f_act_n``, ``gap_m`` (actuator: displacement ``Ca x``), ``f_cut_n`` (force, N), ``p_m``, ``h_m``,
     ``surface_error_m`` (m), ``s``; over ``rev``: ``rev_<name>`` for the per-revolution columns
     (``p_start``, ``p_min``, ``p_max``, ``h_min``, ``h_max``, ``surf_mean``, ``surf_min``,
     ``surf_max``, ``f_act_max``, ``f_act_rms``, ``current_max``, ``voltage_max``, ``f_cut_max``,

@@ -270,7 +270,7 @@ def simulate_cutting(plant: CuttingPlant, geometry: ProcessGeometry, speed_rpm: 
     ust = np.zeros((2, nu))
     istate = np.zeros(1, np.int64)
     acc = np.zeros(len(K.ACC))
-    ncol = 5 + nd + ny + 4 * nu + nf
+    ncol = 5 + nd + ny + 5 * nu + nf
     fp = np.array([pr["dt"], pr["divergence_limit"], a["k"], a["i0"], a["gap"], a["k_i"], a["k_x"], a["f_lim"],
                    a["i_lim"], a["v_lim"], a["R"], a["L"], a["Ka"], a["a_R"], a["a_c"], gl_scale])
     chunk = max(1, _CHUNK_STEPS // N) * N
