@@ -54,3 +54,43 @@ def test_observer_form_achieves_the_level():
 def test_bad_factor():
     with pytest.raises(ParameterError, match="factor"):
         ncf.ncfsyn(control.tf([1], [1, 0]), factor=0.9)
+
+
+def _first_order_margin(a, k, kc):
+    # Reference (closed form, independent of the state-space computation): for SISO G and a
+    # static gain K (u = -kc y) the four-block norm is rank one, so pointwise
+    # b(jw)^2 = |1 + G kc|^2 / ((1 + |G|^2)(1 + kc^2)); for G = k/(s + a) with u = w^2 this is
+    # (u + p) / ((u + q)(1 + kc^2)), p = (a + k kc)^2, q = a^2 + k^2, minimal at u = 0 (p < q)
+    # or u -> inf (p > q).
+    p, q = (a + k * kc) ** 2, a * a + k * k
+    return np.sqrt(min(p / q, 1.0) / (1.0 + kc * kc))
+
+
+@pytest.mark.parametrize("a,k,kc", [(1.0, 2.0, 0.5), (1.0, 2.0, 2.0), (-0.5, 1.0, 1.5), (0.0, 1.0, 1.0)])
+def test_margin_of_first_order_loop_matches_closed_form(a, k, kc):
+    G = control.tf([k], [1, a])
+    ref = _first_order_margin(a, k, kc)
+    assert ncf.ncf_margin(G, kc) == pytest.approx(ref, rel=1e-3)
+    # the same loop written as a positive-feedback controller
+    assert ncf.ncf_margin(G, -kc, positive=True) == pytest.approx(ref, rel=1e-3)
+
+
+def test_positive_feedback_controller_without_positive_is_refused():
+    # u = +K y with K = -2 is the stable loop above; under the default negative-feedback
+    # convention it is unstable (pole at s = +3) but stable with the other sign: refused, not 0.
+    G = control.tf([2.0], [1, 1.0])
+    with pytest.raises(ParameterError, match="positive=True"):
+        ncf.ncf_margin(G, -2.0)
+    assert ncf.ncf_margin(G, -2.0, positive=False) == 0.0  # explicit sign: margin 0 (unstable)
+    # a loop unstable with both signs still has margin 0
+    assert ncf.ncf_margin(control.tf([1.0], [1, -1.0, 1.0]), 0.0) == 0.0
+
+
+def test_margin_takes_the_sign_from_an_ncf_design():
+    # Reference: b(Gs, Ks) of the design (positive feedback on the shaped plant) equals the
+    # margin of the returned negative-feedback controller on the plant when W1 = W2 = I.
+    G = control.tf([1], [1, 0.02, 1]) * control.tf([1], [0.1, 1])
+    res = ncf.ncfsyn(G, factor=1.2)
+    assert ncf.ncf_margin(G, res) == pytest.approx(res.b_achieved, rel=1e-3)
+    with pytest.raises(ParameterError, match="positive=True"):
+        ncf.ncf_margin(G, res.Ks)

@@ -35,7 +35,7 @@ def test_regions_from_synthetic_campbell():
     from rotorlab.rotor.campbell import campbell
 
     model = _two_mode_model()
-    crit = np.sort(campbell(model, np.linspace(0, 60, 13), n_modes=4).criticals(1.0))
+    crit = np.sort(campbell(model, np.linspace(0, 60, 13), n_whirls=4).criticals(1.0))
     crit = np.unique(np.round(crit, 6))
     np.testing.assert_allclose(crit, [30.0, 40.0], rtol=1e-6)
     np.testing.assert_allclose(model_criticals_hz(model), [30.0, 40.0], rtol=1e-9)

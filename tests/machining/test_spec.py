@@ -82,3 +82,38 @@ def test_controller_spec_checks():
     assert BoringSpec(controller={"kind": "pd", "kd": 100.0}).controller.kd == 100.0
     assert TurningSpec().coefficients.kn == 1544e6
     assert MillingSpec().n_teeth == 1
+
+
+def test_milling_mode_from_stiffness_equals_the_mass_form():
+    # Reference: single-DOF mode k = m (2 pi f)^2 (the benchmark tool: 922 Hz, 0.03993 kg).
+    import math
+
+    from rotorlab.machining.spec import MillingSpec
+
+    m, f = 0.03993, 922.0
+    k = m * (2 * math.pi * f) ** 2
+    by_k = MillingSpec(frequency_hz=f, stiffness=k)
+    assert by_k.modal_mass == pytest.approx(m, rel=1e-12)
+    assert by_k.stiffness == pytest.approx(k, rel=1e-12)
+    assert MillingSpec(frequency_hz=f, stiffness=f"{k / 1e6} MN/m").modal_mass == pytest.approx(m)
+    # the y mode takes its own frequency, else the x one
+    both = MillingSpec(frequency_hz=f, stiffness=k, frequency_y_hz=2 * f, stiffness_y=k)
+    assert both.modal_mass_y == pytest.approx(m / 4, rel=1e-12)
+    assert both.stiffness_y == pytest.approx(k, rel=1e-12)
+    assert MillingSpec(frequency_hz=f, stiffness=k, stiffness_y=2 * k).modal_mass_y == pytest.approx(2 * m)
+    # inside a lobes spec (discriminated union) and from TOML-like dicts
+    spec = LobesSpec(process={"process": "milling", "frequency_hz": f, "stiffness": k},
+                     speed_min_rpm=5000, speed_max_rpm=6000)
+    assert spec.process.modal_mass == pytest.approx(m)
+
+
+@pytest.mark.parametrize("proc, match", [
+    ({"stiffness": 1e6, "modal_mass": 2.6}, "either modal_mass"),
+    ({"stiffness": -1e6}, "stiffness"),
+    ({"stiffness": 0.0}, "stiffness"),
+    ({"stiffness": "5 kg"}, "stiffness"),
+    ({"stiffness_y": 1e6, "modal_mass_y": 1.0}, "either modal_mass_y"),
+])
+def test_milling_stiffness_is_validated(proc, match):
+    with pytest.raises(ParameterError, match=match):
+        LobesSpec(process={"process": "milling", **proc}, speed_min_rpm=400, speed_max_rpm=1200)

@@ -51,7 +51,7 @@ def test_spinning_simply_supported_timoshenko_shaft():
     L, d = 0.5, 0.1
     model = _ss_shaft(L, d)
     speeds = np.linspace(0, 2000, 5)
-    res = campbell(model, speeds, n_modes=4)
+    res = campbell(model, speeds, n_whirls=4)
     f = res.data["freq_hz"].values
     w = res.data["whirl"].values
     for k, sp in enumerate(speeds):
@@ -80,7 +80,7 @@ def test_overhung_disk_on_massless_cantilever():
     c = E * Ia / ((1 + phi) * L**3)
     k11, k12, k22 = 12 * c, -6 * L * c, (4 + phi) * L**2 * c
     speeds = np.array([0.0, 50.0, 150.0, 300.0])
-    res = campbell(model, speeds, n_modes=4)
+    res = campbell(model, speeds, n_whirls=4)
     for k, sp in enumerate(speeds):
         om = 2 * np.pi * sp
         roots = np.roots([m * idd, -m * ip * om, -(k11 * idd + m * k22), k11 * ip * om, k11 * k22 - k12**2])
@@ -117,7 +117,7 @@ def test_chapter3_campbell_summary_and_plot():
     from importlib.resources import files
 
     spec = RotorSpec.from_toml(files("rotorlab.data") / "chapter3_rotor.toml", section="rotor")
-    res = campbell(build_fe_model(spec), np.linspace(0, 60, 13), n_modes=4)
+    res = campbell(build_fe_model(spec), np.linspace(0, 60, 13), n_whirls=4)
     assert isinstance(res, CampbellResult)
     s = res.summary()
     assert s["n_modes"] == 4
@@ -134,5 +134,16 @@ def test_bad_speeds_rejected():
     for bad in ([10.0], [0, 20, 10], [-1, 5]):
         with pytest.raises(ParameterError, match="speeds_hz"):
             campbell(model, bad, 2)
-    with pytest.raises(ParameterError, match="n_modes"):
+    with pytest.raises(ParameterError, match="n_whirls"):
         campbell(model, [0, 1], 0)
+
+
+def test_n_modes_is_a_deprecated_alias_of_n_whirls():
+    # Reference: the same call with the new name (identical tracked frequencies).
+    model = _ss_shaft(n=4)
+    new = campbell(model, [0, 10, 20], n_whirls=2)
+    with pytest.warns(DeprecationWarning, match="n_whirls"):
+        old = campbell(model, [0, 10, 20], n_modes=2)
+    np.testing.assert_array_equal(old.data["freq_hz"].values, new.data["freq_hz"].values)
+    with pytest.raises(ParameterError, match="given once"):
+        campbell(model, [0, 10], n_whirls=2, n_modes=2)

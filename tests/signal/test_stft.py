@@ -24,10 +24,10 @@ def test_sinusoid_amplitude_and_lowpass():
     fs = 2000.0
     t = np.arange(0, 4, 1 / fs)
     x = 3e-5 * np.sin(2 * np.pi * 40 * t) + 1e-5 * np.sin(2 * np.pi * 400 * t)
-    sp = spectrogram(x, fs, window_s=0.5, fmax=500)
+    sp = spectrogram(x, fs, window_s=0.5, fmax_hz=500)
     a40 = sp.amplitude_at(40.0).mean()
     assert a40 == pytest.approx(3e-5, rel=0.02)  # Hann-windowed peak reads the amplitude
-    spf = spectrogram(x, fs, window_s=0.5, fmax=500, lowpass_hz=150)
+    spf = spectrogram(x, fs, window_s=0.5, fmax_hz=500, lowpass_hz=150)
     assert spf.amplitude_at(400.0).mean() < 1e-3 * sp.amplitude_at(400.0).mean()
     assert spf.amplitude_at(40.0).mean() == pytest.approx(a40, rel=1e-3)
     assert sp.summary()["peak_frequency_hz"] == pytest.approx(40.0, abs=2.0)
@@ -63,3 +63,19 @@ def test_bad_inputs():
         spectrogram(np.zeros(1000), 100.0, window_s=1.0, lowpass_hz=80.0)
     with pytest.raises(ParameterError):
         spectrogram(np.zeros(1000), -1.0)
+
+
+def test_fmax_is_a_deprecated_alias_of_fmax_hz():
+    # Reference: the same spectrogram computed with the new name (identical arrays).
+    import warnings
+
+    fs = 1000.0
+    x = np.sin(2 * np.pi * 50 * np.arange(0, 2, 1 / fs))
+    new = spectrogram(x, fs, window_s=0.25, fmax_hz=200)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        spectrogram(x, fs, window_s=0.25, fmax_hz=200)  # no warning with the new name
+    with pytest.warns(DeprecationWarning, match="fmax_hz"):
+        old = spectrogram(x, fs, window_s=0.25, fmax=200)
+    np.testing.assert_array_equal(old.data["amplitude"].values, new.data["amplitude"].values)
+    assert float(new.data.frequency_hz.max()) <= 200

@@ -70,7 +70,7 @@ def _fe_part(rows, report, outdir: Path, quick: bool) -> dict:
     report.figure(fig, "FE rotor mode shapes (vertical plane).", save_to=outdir / "fe_modes.png")
 
     speeds = np.linspace(0.0, 60.0, 13 if quick else 31)
-    camp = campbell(fe, speeds, n_modes=8)
+    camp = campbell(fe, speeds, n_whirls=8)
     camp.save(outdir / "campbell.nc")
     crit = np.sort(np.asarray(camp.criticals(1.0, whirl=1), float))
     crit = crit[np.isfinite(crit)]
@@ -304,7 +304,7 @@ def _runup_part(rows, report, outdir: Path, quick: bool, dm_info: dict, critical
     fig, axes = plt.subplots(2, 3, figsize=(13, 6.5), sharex=True, sharey=True)
     for i, bb in enumerate(("linear", "ball")):
         for j, depth in enumerate((0, 10, 40)):
-            sp = results[f"{bb}_crack{depth}"].spectrogram("disk1", "v", fmax=150.0)
+            sp = results[f"{bb}_crack{depth}"].spectrogram("disk1", "v", fmax_hz=150.0)
             sp.plot(ax=axes[i, j], orders=(1, 2, 3))
             axes[i, j].set_title(f"{bb} bearing, crack {depth} %", fontsize=9)
     report.figure(fig, "Figures 3.8/3.9 counterpart: spectrograms of the vertical response at "

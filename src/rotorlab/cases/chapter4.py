@@ -238,7 +238,7 @@ def _coastup_part(rows, report, outdir: Path, quick: bool) -> dict:
             pre = 1e6 * np.abs(x[: int(w_t * res.sample_rate_hz)]).max()
             axes[0, k].set_ylim(-5 * pre, 5 * pre)
             axes[0, k].set_title(f"vertical, {clr * 1e6:g} um (whip clipped)", fontsize=9)
-        sp = res.spectrogram("disk", "v", window_s=0.5, fmax=250.0)
+        sp = res.spectrogram("disk", "v", window_s=0.5, fmax_hz=250.0)
         sp.plot(ax=axes[1, k], orders=(1, 2, 3), floor_db=-70)
     report.figure(fig, f"Figures 4.7/4.8 counterpart: coast-ups at {ACCEL_HZ_S:g} Hz/s, "
                   "vertical response and spectrogram (order lines 1X-3X).",

@@ -164,7 +164,7 @@ def _figures_part(rows, report, outdir: Path, quick: bool):
         res, reg, x, _ = runs[key]
         t = res.data.time_s.values
         sel = (t >= reg.t_ii_start) & (t <= reg.t_ii_end)
-        sp = spectrogram(x[sel], res.sample_rate_hz, window_s=0.5, overlap=0.9, fmax=100.0,
+        sp = spectrogram(x[sel], res.sample_rate_hz, window_s=0.5, overlap=0.9, fmax_hz=100.0,
                          spin_hz=res.data.spin_speed_hz.values[sel])
         sp.plot(ax=ax, orders=(1, 2, 3), frequencies=reg.criticals_hz, floor_db=-60)
         ax.set_title(title, fontsize=9)

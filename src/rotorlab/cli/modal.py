@@ -103,6 +103,23 @@ def _check_speed_count(count: int, text: str) -> None:
             f"ask for {lo} to {hi} speeds, e.g. --speeds 0:60:201."))
 
 
+def study_notes(spec) -> list[str]:
+    """What the modal study does not use or assumes, for the summary and the terminal."""
+    notes = []
+    if spec.unbalances:
+        names = ", ".join(sorted({u.station for u in spec.unbalances}))
+        notes.append(f"{len(spec.unbalances)} [[rotor.unbalances]] entr"
+                     f"{'y' if len(spec.unbalances) == 1 else 'ies'} (at {names}) not used: "
+                     "natural frequencies, the Campbell diagram and receptance FRFs do not "
+                     "depend on the unbalance; it drives the time simulation of `rotorlab runup` "
+                     "([model] type = \"fe\").")
+    if spec.alpha == 0.0 and spec.beta == 0.0:
+        notes.append("shaft damping is zero (alpha = beta = 0, the default): only bearings, "
+                     "pedestals and couplings damp the modes; set alpha (1/s) and beta (s) in "
+                     "[rotor] for Rayleigh shaft damping.")
+    return notes
+
+
 def save_result(res, path: Path) -> Path:
     """Save a result (netCDF via :meth:`Result.save`)."""
     return res.save(path)
@@ -143,7 +160,7 @@ def run_modal_study(config: Path, out: Path, *, ross: bool = False,
     else:
         smax = opts.speed_max_hz or 1.5 * float(fn[min(1, len(fn) - 1)])
         sp = np.linspace(opts.speed_min_hz, smax, opts.n_speeds).tolist()
-    cres = campbell(model, sp, n_modes=2 * opts.n_modes, harmonics=opts.harmonics)
+    cres = campbell(model, sp, n_whirls=2 * opts.n_modes, harmonics=opts.harmonics)
     disks = [d.name for d in spec.disks]
     named = disks or [b.name for b in spec.bearings] or ["n0"]
     ins = opts.frf_inputs or [f"{named[0]}.v"]
@@ -153,11 +170,14 @@ def run_modal_study(config: Path, out: Path, *, ross: bool = False,
     fres = frf(model, ins, outs, freqs, opts.frf_speed_hz)
 
     summary = {"rotor": spec.name, "n_dof": model.n_dof, "n_nodes": len(model.meta["node_z"]),
-               "modal": mres.summary(), "campbell": cres.summary(), "frf": fres.summary()}
+               "modal": mres.summary(), "campbell": cres.summary(), "frf": fres.summary(),
+               "notes": study_notes(spec)}
     rep = Report(f"Modal analysis: {spec.name}")
     rep.section("Model", f"{model.n_dof} DOFs, {len(model.meta['node_z'])} nodes, shaft length "
                 f"{spec.length:.4g} m, total mass {model.meta['total_mass']:.4g} kg.")
     rep.table([{"mode": i + 1, "frequency_hz": float(f)} for i, f in enumerate(fn)])
+    for note in summary["notes"]:
+        rep.text(f"Note: {note}")
     rep.figure(mres.plot().figure, "Undamped mode shapes (vertical plane)")
     rep.section("Campbell diagram", "Damped natural frequencies versus spin speed; forward "
                 "whirl red, backward blue; circles mark critical speeds.")
@@ -188,6 +208,8 @@ def register(app: typer.Typer) -> None:
     ):
         check_out_dir(out)
         summary = run_modal_study(config, out, ross=ross, speeds=speeds)
+        for note in summary["notes"]:
+            typer.echo(f"warning: {note}", err=True)
         echo_summary(summary["modal"], ["natural_frequencies_hz"])
         crit = [c["speed_hz"] for c in summary["campbell"]["critical_speeds"]]
         typer.echo(f"critical_speeds_hz: {crit}")

@@ -70,7 +70,7 @@ def run_runup(config: Path, out: Path) -> dict:
         plt.close(fig)
         for s in stations:
             sp = res.spectrogram(s, sgram.direction, window_s=min(sgram.window_s, runup.end_time / 2),
-                                 overlap=sgram.overlap, fmax=sgram.fmax_hz)
+                                 overlap=sgram.overlap, fmax_hz=sgram.fmax_hz)
             fig, ax = plt.subplots(figsize=(7, 4))
             sp.plot(ax=ax, orders=sgram.orders)
             rep.figure(fig, f"Spectrogram of {s}.{sgram.direction}.",

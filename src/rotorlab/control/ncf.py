@@ -74,26 +74,61 @@ def ncf_gamma_min(Gs) -> float:
     return float(np.sqrt(1.0 + np.max(np.abs(np.linalg.eigvals(X @ Z)))))
 
 
-def ncf_margin(G, K, positive: bool = False) -> float:
+def ncf_margin(G, K, positive: bool | None = None) -> float:
     """Stability margin ``b(G, K) = 1 / ||[I; K](I -+ G K)^-1 [I G]||_inf`` (-).
 
     Parameters
     ----------
     G : LTI
         Plant.
-    K : LTI
-        Controller; negative feedback ``u = -K y`` unless ``positive``.
-    positive : bool
-        ``u = K y``.
+    K : LTI or NcfResult
+        Controller. An :class:`NcfResult` carries its sign: its negative-feedback
+        ``controller`` is used.
+    positive : bool, optional
+        ``True``: positive feedback ``u = K y``; ``False``: negative feedback ``u = -K y``.
+        Default (``None``): negative feedback, and a loop that is unstable that way but stable
+        with the opposite sign is refused (a positive-feedback design such as ``NcfResult.Ks``
+        given without ``positive=True``) instead of reported as margin 0.
 
     Returns
     -------
     float
         0 when the loop is unstable.
+
+    Raises
+    ------
+    ParameterError
+        With ``positive=None``: the sign of ``K`` does not match negative feedback (the loop
+        is stable only with ``u = +K y``).
+
+    Examples
+    --------
+    >>> import control
+    >>> round(ncf_margin(control.tf([1], [1, 0]), 1.0), 6)       # 1/s, u = -y: 1/sqrt(2)
+    0.707107
     """
+    if isinstance(K, NcfResult):
+        if positive:
+            raise ParameterError(message("'positive' with an NcfResult", "False or omitted (its "
+                                         "controller is negative feedback)", positive,
+                                         "omit 'positive', or pass result.Ks with positive=True."))
+        K, positive = K.controller, False
+    G, K = lti.as_ss(G, "G"), lti.as_ss(K, "K")
+    if positive is None:
+        b = _margin(G, K, positive=False)
+        if b == 0.0 and _margin(G, K, positive=True) > 0.0:
+            raise ParameterError(message(
+                "The controller's feedback sign", "negative feedback u = -K y (the default)",
+                "a loop that is unstable with u = -K y but stable with u = +K y",
+                "pass positive=True for a positive-feedback controller (such as NcfResult.Ks), "
+                "or give -K."))
+        return b
+    return _margin(G, K, positive=bool(positive))
+
+
+def _margin(G, K, positive: bool) -> float:
     import control
 
-    G, K = lti.as_ss(G, "G"), lti.as_ss(K, "K")
     Kp = K if positive else control.ss(K.A, K.B, -K.C, -K.D)
     ny, nu = G.noutputs, G.ninputs
     # generalised plant: w = [w1 (ny); w2 (nu)], z = [y; u], y = G (u + w2) + w1

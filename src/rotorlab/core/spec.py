@@ -297,7 +297,7 @@ def _resolve(root: type, loc: tuple) -> tuple[tuple, Any]:
     candidates: list = []
     for i, part in enumerate(loc):
         last = i == len(loc) - 1
-        if candidates and isinstance(part, str) and not last:
+        if candidates and isinstance(part, str):
             hit = [m for m in candidates if part in _tag_of(m)]
             if hit:
                 cls, candidates = hit[0], []

@@ -481,7 +481,7 @@ def region_features(time_s, speed_hz, x, regions: RunupRegions, *, window_s: flo
                                   f"{xs.size / fs:.2f} s", "record a slower run-up, or give "
                                   "a shorter window."))
     s = spectrogram(xs, fs, window_s=window_s, overlap=overlap, db=False, spin_hz=sp,
-                    fmax=min(fs / 2, 4 * regions.criticals_hz[-1]))
+                    fmax_hz=min(fs / 2, 4 * regions.criticals_hz[-1]))
     a = s.data["amplitude"].values
     f = s.data.frequency_hz.values
     tf = s.data.time_s.values + t[sel][0]

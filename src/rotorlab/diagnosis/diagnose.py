@@ -83,7 +83,7 @@ class Diagnosis:
             _, ax = plt.subplots(figsize=(8, 4))
         fs = 1.0 / float(np.median(np.diff(self.time_s)))
         s = spectrogram(self.signal, fs, window_s=0.5, overlap=0.9, spin_hz=self.speed_hz,
-                        fmax=min(fs / 2, 3.5 * max(self.criticals_hz)), label=self.channel)
+                        fmax_hz=min(fs / 2, 3.5 * max(self.criticals_hz)), label=self.channel)
         s.plot(ax=ax, orders=(1, 2, 3), frequencies=self.criticals_hz)
         for tt in (self.regions.t_ii_start, self.regions.t_ii_end):
             ax.axvline(tt - self.time_s[0], color="w", lw=1.0)

@@ -326,6 +326,16 @@ class MillingSpec(Spec):
         Tool mode in x (feed) direction (Hz, -, kg).
     frequency_y_hz, damping_ratio_y, modal_mass_y : float, optional
         Mode in y; default equal to x (equal modes, eq 9.1).
+    stiffness, stiffness_y : float, optional
+        Modal stiffness (N/m) instead of ``modal_mass`` / ``modal_mass_y`` (give one of the
+        two): the mass is ``k / (2 pi f)^2`` with the mode's ``frequency_hz``. Read back as
+        the properties :attr:`stiffness` and :attr:`stiffness_y`.
+
+    Examples
+    --------
+    >>> m = MillingSpec(frequency_hz=922.0, stiffness="1.34e6 N/m")
+    >>> round(m.modal_mass, 5), round(m.stiffness)
+    (0.03993, 1340000)
     """
 
     process: Literal["milling"] = "milling"
@@ -341,6 +351,50 @@ class MillingSpec(Spec):
     frequency_y_hz: Annotated[float, Unit("Hz"), Positive] | None = None
     damping_ratio_y: Annotated[float, Ratio] | None = None
     modal_mass_y: Annotated[float, Unit("kg"), Positive] | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _from_stiffness(cls, data):
+        """Turn ``stiffness`` (N/m) into ``modal_mass`` = k / (2 pi f)^2 (same for ``_y``)."""
+        if not isinstance(data, dict) or not ({"stiffness", "stiffness_y"} & set(data)):
+            return data
+        from rotorlab.core.units import to_unit
+
+        data = dict(data)
+        for k_name, m_name, f_names in (("stiffness", "modal_mass", ("frequency_hz",)),
+                                        ("stiffness_y", "modal_mass_y",
+                                         ("frequency_y_hz", "frequency_hz"))):
+            if k_name not in data:
+                continue
+            raw = data.pop(k_name)
+            if data.get(m_name) is not None:
+                raise ParameterError(message(
+                    f"The fields '{m_name}' and '{k_name}'", "one of them (the other follows "
+                    "from the natural frequency)", {m_name: data[m_name], k_name: raw},
+                    f"give either {m_name} (kg) or {k_name} (N/m), not both."))
+            k = to_unit(raw, "N/m", k_name)
+            if not k > 0:
+                raise ParameterError(message(f"The field '{k_name}'", "a number > 0 (N/m)", raw,
+                                             f"give the tool's modal stiffness, e.g. {k_name} = "
+                                             "\"1.3e6 N/m\"."))
+            f_raw = next((data[f] for f in f_names if data.get(f) is not None),
+                         cls.model_fields["frequency_hz"].default)
+            f = to_unit(f_raw, "Hz", f_names[0])
+            if f > 0:  # otherwise the frequency field reports the problem
+                data[m_name] = k / (2.0 * math.pi * f) ** 2
+        return data
+
+    @property
+    def stiffness(self) -> float:
+        """Modal stiffness of the x mode, ``m (2 pi f)^2`` (N/m)."""
+        return self.modal_mass * (2.0 * math.pi * self.frequency_hz) ** 2
+
+    @property
+    def stiffness_y(self) -> float:
+        """Modal stiffness of the y mode (N/m)."""
+        m = self.modal_mass_y if self.modal_mass_y is not None else self.modal_mass
+        f = self.frequency_y_hz if self.frequency_y_hz is not None else self.frequency_hz
+        return m * (2.0 * math.pi * f) ** 2
 
     @model_validator(mode="after")
     def _pitch(self):

@@ -238,9 +238,24 @@ class CampbellResult(Result):
         return ax
 
 
-def campbell(model: LinearRotorModel, speeds_hz: Sequence[float], n_modes: int = 6, *,
+def _whirl_count(n_whirls: int | None, n_modes: int | None) -> int:
+    """``n_whirls`` of :func:`campbell`, taking the deprecated ``n_modes`` keyword."""
+    if n_modes is not None:
+        import warnings
+
+        if n_whirls is not None:
+            raise ParameterError(message("The Campbell whirl count", "given once", "both "
+                                         "n_whirls and n_modes", "give only n_whirls."))
+        warnings.warn("campbell(n_modes=...) is deprecated: it counts whirl branches; use "
+                      "n_whirls=... (= 2 x the [modal] table's n_modes)", DeprecationWarning,
+                      stacklevel=3)
+        return n_modes
+    return 6 if n_whirls is None else n_whirls
+
+
+def campbell(model: LinearRotorModel, speeds_hz: Sequence[float], n_whirls: int | None = None, *,
              harmonics: Sequence[float] = (1.0,), station: str | None = None,
-             freq_weight: float = 0.2) -> CampbellResult:
+             freq_weight: float = 0.2, n_modes: int | None = None) -> CampbellResult:
     """Damped eigenvalues versus spin speed with mode tracking and whirl classification.
 
     Parameters
@@ -249,14 +264,19 @@ def campbell(model: LinearRotorModel, speeds_hz: Sequence[float], n_modes: int =
         The rotor model (not modified).
     speeds_hz : sequence of float
         Spin speeds (Hz), ascending, at least 2.
-    n_modes : int
-        Number of tracked modes (each forward and backward whirl counts as one).
+    n_whirls : int
+        Number of tracked whirl branches (each forward and each backward whirl counts as
+        one), default 6; ``n_modes`` distinct modes of a ``[modal]`` table give
+        ``n_whirls = 2 n_modes``.
     harmonics : sequence of float
         Excitation orders for the critical speeds (1 = synchronous unbalance).
     station : str, optional
         Station at which the whirl direction is judged (default: whole shaft).
     freq_weight : float
         Weight of the relative frequency distance against ``1 - MAC`` in the matching (-).
+    n_modes : int, optional
+        Deprecated alias of ``n_whirls`` (it counted whirls, unlike the ``n_modes`` of the
+        ``[modal]`` table).
 
     Returns
     -------
@@ -265,7 +285,7 @@ def campbell(model: LinearRotorModel, speeds_hz: Sequence[float], n_modes: int =
     Raises
     ------
     ParameterError
-        If the speeds are not ascending or fewer than 2, or ``n_modes`` < 1.
+        If the speeds are not ascending or fewer than 2, or ``n_whirls`` < 1.
 
     Examples
     --------
@@ -275,16 +295,18 @@ def campbell(model: LinearRotorModel, speeds_hz: Sequence[float], n_modes: int =
     ...     shaft=[{"length": 1.0, "diameter": 0.04, "n_elements": 4}],
     ...     disks=[{"name": "d", "position": 0.5, "mass": 5, "ip": 0.02, "id": 0.01}],
     ...     bearings=[{"name": "b1", "position": 0, "kxx": 1e8}, {"name": "b2", "position": 1, "kxx": 1e8}])
-    >>> res = campbell(build_fe_model(spec), [0, 20, 40], n_modes=2)
+    >>> res = campbell(build_fe_model(spec), [0, 20, 40], n_whirls=2)
     >>> res.data["freq_hz"].shape
     (3, 2)
     """
+    n_modes = _whirl_count(n_whirls, n_modes)
     s = np.asarray(speeds_hz, dtype=float)
     if s.ndim != 1 or len(s) < 2 or np.any(np.diff(s) <= 0) or s[0] < 0:
         raise ParameterError(message("The 'speeds_hz'", "at least 2 ascending speeds >= 0 (Hz)",
                                      list(np.atleast_1d(s)), "give e.g. speeds_hz = [0, 10, 20]."))
     if n_modes < 1:
-        raise ParameterError(message("The 'n_modes'", "an integer >= 1", n_modes, "ask for >= 1 mode."))
+        raise ParameterError(message("The 'n_whirls'", "an integer >= 1", n_modes,
+                                     "ask for >= 1 whirl branch."))
     from rotorlab.core import budget
 
     budget.check(budget.eigen_solves(
@@ -303,8 +325,8 @@ def campbell(model: LinearRotorModel, speeds_hz: Sequence[float], n_modes: int =
         w, _, vecs = whirl_directions(model, lam, vecs, station)
         f = lam.imag / (2 * np.pi)
         if len(lam) < nm:
-            raise ParameterError(message("The 'n_modes'", f"at most {len(lam)} (oscillatory modes "
-                                         "of the model)", n_modes, "ask for fewer modes."))
+            raise ParameterError(message("The 'n_whirls'", f"at most {len(lam)} (oscillatory "
+                                         "whirls of the model)", n_modes, "ask for fewer whirls."))
         if prev_vecs is None:
             order = np.arange(nm)
         else:

@@ -94,6 +94,24 @@ class LinearRotorModel:
         for ub in self.unbalances:
             self.station(ub.station)
 
+    def __repr__(self) -> str:
+        """A one-line summary (the matrices would print hundreds of lines)."""
+        extra = []
+        if np.any(self.gravity):
+            extra.append("gravity")
+        if self.unbalances:
+            extra.append(f"{len(self.unbalances)} unbalance{'s' if len(self.unbalances) > 1 else ''}")
+        import re
+
+        named = [s for s in self.stations if not re.fullmatch(r"n\d+", s)]
+        n_nodes = len(self.stations) - len(named)
+        shown = ", ".join(named[:8]) + (", ..." if len(named) > 8 else "")
+        nodes = f" + {n_nodes} nodes" if n_nodes else ""
+        return (f"LinearRotorModel(name={self.name!r}, n_dof={self.n_dof}, stations=[{shown}]"
+                f"{nodes}" + "".join(f", {e}" for e in extra) + ")")
+
+    __str__ = __repr__
+
     @property
     def n_dof(self) -> int:
         """Number of degrees of freedom."""

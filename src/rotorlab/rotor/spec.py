@@ -340,11 +340,14 @@ class RotorSpec(Spec):
     shaft : list of ShaftSection
         Contiguous sections, left to right (no gaps, no overlaps).
     disks, bearings, point_masses, couplings, unbalances : lists
-        Components (see their classes).
+        Components (see their classes). Unbalances load time simulations (run-ups); modal,
+        Campbell and FRF analyses do not use them.
     alpha : float
-        Rayleigh mass-proportional coefficient of the shaft damping (1/s).
+        Rayleigh mass-proportional coefficient of the shaft damping (1/s). Default 0.
     beta : float
-        Rayleigh stiffness-proportional coefficient of the shaft damping (s).
+        Rayleigh stiffness-proportional coefficient of the shaft damping (s). Default 0:
+        **the shaft is undamped unless alpha or beta is given** (only bearings, pedestals and
+        couplings then damp the modes; the chapter-3 rotor uses alpha 1.36, beta 1.75e-5).
     gravity : bool
         Include the static gravity load (-v direction, g = 9.81 m/s^2).
     shear_deformation : bool

@@ -181,7 +181,7 @@ def stft_image(x, fs: float, *, size: int = 64, window_s: float = 0.2, overlap: 
         raise ParameterError(message("The image 'size'", "an integer >= 8 (pixels)", size, "use 64."))
     if not floor_db < 0:
         raise ParameterError(message("The 'floor_db'", "a negative number (dB)", floor_db, "use -60."))
-    s = spectrogram(_signal("x", x), fs, window_s=window_s, overlap=overlap, fmax=fmax, db=True)
+    s = spectrogram(_signal("x", x), fs, window_s=window_s, overlap=overlap, fmax_hz=fmax, db=True)
     img = np.clip(s.data["amplitude_db"].values, floor_db, 0.0) / -floor_db + 1.0
     return _resize(img, int(size))
 

@@ -33,9 +33,9 @@ def _check_signal(x, fs):
 
 
 def spectrogram(x, fs: float, *, window_s: float = 0.5, overlap: float = 0.9,
-                fmax: float | None = None, lowpass_hz: float | None = None,
+                fmax_hz: float | None = None, lowpass_hz: float | None = None,
                 db: bool = True, window: str = "hann", detrend: str | bool = "constant",
-                spin_hz=None, label: str = "") -> SpectrogramResult:
+                spin_hz=None, label: str = "", fmax: float | None = None) -> SpectrogramResult:
     """STFT spectrogram (amplitude spectrum per segment) of a sampled signal.
 
     Parameters
@@ -48,8 +48,8 @@ def spectrogram(x, fs: float, *, window_s: float = 0.5, overlap: float = 0.9,
         Segment length (s); the frequency resolution is about ``1 / window_s`` (Hz).
     overlap : float
         Overlap fraction of consecutive segments, in [0, 1).
-    fmax : float, optional
-        Keep frequencies up to ``fmax`` (Hz).
+    fmax_hz : float, optional
+        Keep frequencies up to ``fmax_hz`` (Hz) (the ``fmax_hz`` of a ``[spectrogram]`` table).
     lowpass_hz : float, optional
         Cut-off of a 4th-order zero-phase Butterworth low-pass applied first (Hz).
     db : bool
@@ -62,6 +62,8 @@ def spectrogram(x, fs: float, *, window_s: float = 0.5, overlap: float = 0.9,
         Spin speed at each sample (Hz), kept for order-line overlays.
     label : str
         Signal name for plots.
+    fmax : float, optional
+        Deprecated alias of ``fmax_hz`` (Hz).
 
     Returns
     -------
@@ -80,6 +82,15 @@ def spectrogram(x, fs: float, *, window_s: float = 0.5, overlap: float = 0.9,
     import scipy.signal as sps
     import xarray as xr
 
+    if fmax is not None:
+        import warnings
+
+        if fmax_hz is not None:
+            raise ParameterError(message("The spectrogram's upper frequency", "given once",
+                                         "both fmax_hz and fmax", "give only fmax_hz (Hz)."))
+        warnings.warn("spectrogram(fmax=...) is deprecated: use fmax_hz=... (Hz), the name of "
+                      "the [spectrogram] table", DeprecationWarning, stacklevel=2)
+        fmax_hz = fmax
     x = _check_signal(x, fs)
     nper = int(round(window_s * fs))
     if nper < 8 or nper > x.size:
@@ -100,8 +111,8 @@ def spectrogram(x, fs: float, *, window_s: float = 0.5, overlap: float = 0.9,
                                 detrend=detrend, scaling="spectrum", mode="magnitude")
     amp = sxx * 2.0  # single-sided amplitude (scipy's "spectrum" magnitude is the two-sided one)
     amp[0] *= 0.5
-    if fmax is not None:
-        keep = f <= fmax
+    if fmax_hz is not None:
+        keep = f <= fmax_hz
         f, amp = f[keep], amp[keep]
     ds = xr.Dataset({"amplitude": (("frequency_hz", "time_s"), amp)},
                     coords={"frequency_hz": f, "time_s": t})

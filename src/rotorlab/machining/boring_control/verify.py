@@ -134,7 +134,7 @@ def periodic_stability(spec, ctrl: Controller | None, speed_rpm: float, depth: f
     speed_rpm, depth : float
         rpm, m.
     order : int, optional
-        Collocation intervals (default automatic).
+        Collocation intervals (default: 6 per cycle of twice the bar frequency + 4).
 
     Returns
     -------
@@ -152,6 +152,13 @@ def periodic_stability(spec, ctrl: Controller | None, speed_rpm: float, depth: f
     if model.period_fn is None:
         model = RegenerativeModel(model.structure, model.H_fn, model.delays_fn, lambda n: 60.0 / n,
                                   controller=model.controller, name=model.name)
+    if order is None:
+        # resolve the bar's mode (and its shift by the spin) six times per cycle: the
+        # controller's fast, well-damped poles need no nodes (see stability.lobes)
+        from rotorlab.machining.boring import _modal_parameters
+
+        f0 = _modal_parameters(spec)[0]
+        order = int(np.ceil(6.0 * (60.0 / speed_rpm) * 2.0 * f0)) + 4
     mu = multipliers(model, speed_rpm, depth, method="spectral", order=order)
     rho = float(np.abs(mu[0]))
     return {"spectral_radius": rho, "stable": rho < 1.0, "method": "spectral collocation (monodromy)"}

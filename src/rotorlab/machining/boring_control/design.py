@@ -1,0 +1,261 @@
+"""Controller designs of the active boring bar (thesis sec. 8.5.3, Figure 8.8).
+
+* **Loop shaping** (:func:`design_loop_shaping`): Glover-McFarlane NCF synthesis
+  (:func:`rotorlab.control.ncf.ncfsyn`) on the Pade design model (:func:`~.plant.pade_plant`,
+  order 11) with the band-pass filter as part of the plant; candidate pre-compensator gains
+  ``W1 = g / |G(i w_n)|``; each candidate is verified on the exact delay system and simulated,
+  the stable one with the smallest peak force is kept.
+* **PD** (:func:`design_pd`): stability map of the exact delay system over ``(kp, kd)``, the
+  smallest-gain point with the required depth margin as first guess, then
+  :func:`scipy.optimize.minimize` (Nelder-Mead or Powell) on the simulated peak control force
+  subject to stability (depth margin) and a settling bound.
+* **PD^lambda** (:func:`design_fopd`): map over ``(kd, lam)`` at the PD's ``kp`` for the first
+  guess (the thesis's ``sqrt(Kd)`` rule is dimensionally inconsistent; we take the smallest
+  stabilising ``kd`` at ``lam_initial`` from the map), then the same optimiser over
+  ``(kp, kd, lam)``.
+
+Constraints are handled by penalties; the optimiser's best *feasible* point is returned and
+verified again. A design that cannot be made stable raises
+:class:`~rotorlab.core.errors.UnstableError`; an unstable controller is never returned.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rotorlab.core.errors import UnstableError, message
+from rotorlab.machining.boring_control.plant import BarPlant, Controller, band_pass_abcd, pade_plant
+from rotorlab.machining.boring_control.spec import BoringControlSpec
+from rotorlab.machining.boring_control.verify import SBStability
+
+__all__ = ["response_metrics", "Evaluator", "design_pd", "design_fopd", "design_loop_shaping",
+           "stability_map"]
+
+
+def response_metrics(res, settle_time_s: float) -> dict:
+    """Peak actuator force (N), force envelope after ``settle_time_s`` relative to the peak, RMS."""
+    d = res.data
+    t = d["time_s"].values
+    u = np.abs(d["f_act_n"].values[:, 0])
+    peak = float(u.max()) if u.size else 0.0
+    late = u[t >= settle_time_s]
+    env = float(late.max()) if late.size else 0.0
+    return {"peak_force_n": peak, "late_force_n": env, "settle_ratio": env / peak if peak > 0 else 0.0,
+            "diverged": bool(res.summary()["diverged"])}
+
+
+class Evaluator:
+    """Stability + short simulation of candidate controllers on the SB case of ``spec``.
+
+    Counts evaluations; ``best`` keeps the best feasible candidate seen (the optimiser may end on
+    a penalised point).
+    """
+
+    def __init__(self, spec: BoringControlSpec, plant: BarPlant | None = None):
+        self.spec = spec
+        self.proc = spec.process.replace(rotating=False, controller=None)
+        self.plant = BarPlant.from_spec(self.proc) if plant is None else plant
+        self.stab = SBStability(self.plant, spec.speed_rpm)
+        self.n_eval = 0
+        self.history: list[dict] = []
+
+    def stability(self, ctrl: Controller) -> dict:
+        return self.stab(ctrl, self.spec.depth)
+
+    def simulate(self, ctrl: Controller, duration_s: float | None = None):
+        from rotorlab.machining.boring_control.simulate import simulate_boring
+
+        s = self.spec
+        return simulate_boring(self.proc, ctrl, speed_rpm=s.speed_rpm, depth=s.depth, feed=s.feed,
+                               duration_s=s.design_duration_s if duration_s is None else duration_s,
+                               actuator=s.actuator_spec(), actuator_mode=s.actuator_mode,
+                               sample_rate_hz=s.sample_rate_hz, steps_per_rev=s.steps_per_rev,
+                               force_tolerance=s.fopd.force_tolerance)
+
+    def cost(self, ctrl: Controller) -> tuple[float, dict]:
+        """Penalised cost (N) and the record of one candidate."""
+        s = self.spec
+        self.n_eval += 1
+        st = self.stability(ctrl)
+        rec = {"controller": ctrl.summary(), "depth_margin": st["depth_margin"], "stable": st["stable"]}
+        need = s.depth_margin
+        if not st["stable"] or st["depth_margin"] < need:
+            short = need - min(st["depth_margin"], need) if st["stable"] else need
+            c = 1e4 * (1.0 + short)
+            rec.update(cost=c, feasible=False)
+            self.history.append(rec)
+            return c, rec
+        m = response_metrics(self.simulate(ctrl), s.settle_time_s)
+        rec.update(m)
+        viol = max(0.0, m["settle_ratio"] - s.settle_fraction)
+        feasible = (not m["diverged"]) and viol == 0.0
+        c = m["peak_force_n"] * (1.0 + 20.0 * viol) + (1e4 if m["diverged"] else 0.0)
+        rec.update(cost=c, feasible=feasible)
+        self.history.append(rec)
+        return c, rec
+
+
+def stability_map(ev: Evaluator, make, xs, ys) -> np.ndarray:
+    """Depth margin (critical depth / depth; 0 where unstable) of ``make(x, y)`` on a grid."""
+    out = np.zeros((len(xs), len(ys)))
+    for i, x in enumerate(xs):
+        for j, y in enumerate(ys):
+            r = ev.stability(make(x, y))
+            out[i, j] = r["depth_margin"] if r["stable"] else 0.0
+    return out
+
+
+def _optimise(ev: Evaluator, make, x0, scale, what: str):
+    from scipy.optimize import minimize
+
+    best = {"cost": np.inf, "ctrl": None, "rec": None}
+
+    def f(z):
+        ctrl = make(*(np.asarray(z) * scale))
+        if ctrl is None:
+            return 1e5
+        c, rec = ev.cost(ctrl)
+        if rec.get("feasible") and c < best["cost"]:
+            best.update(cost=c, ctrl=ctrl, rec=rec)
+        return c
+
+    s = ev.spec
+    opts = {"maxfev": s.max_evaluations, "xatol": 1e-3, "fatol": 0.05} if s.optimiser == "Nelder-Mead" \
+        else {"maxfev": s.max_evaluations, "xtol": 1e-3, "ftol": 1e-4}
+    res = minimize(f, np.asarray(x0, float) / scale, method=s.optimiser, options=opts)
+    if best["ctrl"] is None:
+        raise UnstableError(message(f"The {what} design", "a stabilising controller meeting the depth "
+                                    f"margin {s.depth_margin:g} and the settling bound", "no feasible point "
+                                    f"in {ev.n_eval} evaluations", "raise the gain bounds, relax settle_fraction "
+                                    "/ settle_time_s, or reduce the depth of cut."))
+    return best, res
+
+
+def _final_check(ev: Evaluator, ctrl: Controller, what: str) -> dict:
+    st = ev.stability(ctrl)
+    if not st["stable"] or st["depth_margin"] < ev.spec.depth_margin:
+        raise UnstableError(message(f"The {what} controller", f"stable with depth margin >= {ev.spec.depth_margin:g}",
+                                    st, "this is a bug: report it with the config."))
+    return st
+
+
+def design_pd(spec: BoringControlSpec, ev: Evaluator | None = None) -> tuple[Controller, dict]:
+    """PD design (map first guess, then optimiser on the peak force); returns (controller, record)."""
+    ev = Evaluator(spec) if ev is None else ev
+    fz = (spec.filter.low_hz, spec.filter.high_hz)
+    p = spec.pd
+    kps = np.linspace(0.0, p.kp_max, p.n_grid)
+    kds = np.linspace(p.kd_max / p.n_grid, p.kd_max, p.n_grid)
+
+    def make(kp, kd):
+        if kp < 0 or kd <= 0:
+            return None
+        return Controller("pd", float(kp), float(kd), filter_hz=fz)
+
+    M = stability_map(ev, make, kps, kds)
+    ok = M >= spec.depth_margin * 1.02
+    if not ok.any():
+        raise UnstableError(message("The PD stability map", f"a point with depth margin >= {spec.depth_margin:g}",
+                                    f"max margin {M.max():.3g} on kp <= {p.kp_max:g}, kd <= {p.kd_max:g}",
+                                    "raise kd_max (N s/m) or reduce the depth of cut."))
+    # first guess: the smallest kd that works (its kp), i.e. the least control effort
+    i, j = min(zip(*np.nonzero(ok), strict=True), key=lambda ij: (kds[ij[1]], kps[ij[0]]))
+    x0 = np.array([kps[i], kds[j]])
+    scale = np.array([max(p.kp_max, 1.0), p.kd_max]) * 0.1
+    best, res = _optimise(ev, make, x0 + np.array([0.02 * scale[0], 0.0]), scale, "PD")
+    ctrl = best["ctrl"]
+    st = _final_check(ev, ctrl, "PD")
+    rec = {"map": {"kp": kps.tolist(), "kd": kds.tolist(), "depth_margin": M.tolist()},
+           "first_guess": {"kp": float(x0[0]), "kd": float(x0[1])}, "evaluations": ev.n_eval,
+           "optimiser": spec.optimiser, "optimiser_message": str(res.message), **best["rec"],
+           "verified": st}
+    return Controller("pd", ctrl.kp, ctrl.kd, filter_hz=fz, info={"design": "map + " + spec.optimiser}), rec
+
+
+def design_fopd(spec: BoringControlSpec, kp0: float, ev: Evaluator | None = None) -> tuple[Controller, dict]:
+    """PD^lambda design (Figure 8.8): map over (kd, lam) at ``kp0`` (N/m), then the optimiser."""
+    ev = Evaluator(spec) if ev is None else ev
+    fz = (spec.filter.low_hz, spec.filter.high_hz)
+    lo, hi = spec.fopd.lam_bounds
+    lams = np.unique(np.concatenate([np.linspace(lo, hi, 8), [spec.fopd.lam_initial]]))
+    w0 = 2 * np.pi * ev.plant.frequency_hz
+    kd_pd = spec.pd.kd_max
+    kd_grid = np.geomspace(0.02, 2.0, 25)       # times kd_pd w0^(1 - lam) / sin(lam pi / 2)
+
+    def kd_of(lam, r):
+        return r * kd_pd * w0 ** (1 - lam) / np.sin(lam * np.pi / 2)
+
+    def make(kp, kd, lam=None):
+        lam = spec.fopd.lam_initial if lam is None else lam
+        if kp < 0 or kd <= 0 or not (lo <= lam <= hi):
+            return None
+        return Controller("fopd", float(kp), float(kd), float(lam), filter_hz=fz)
+
+    M = np.zeros((lams.size, kd_grid.size))
+    for a, lam in enumerate(lams):
+        for b, r in enumerate(kd_grid):
+            st = ev.stability(make(kp0, kd_of(lam, r), lam))
+            M[a, b] = st["depth_margin"] if st["stable"] else 0.0
+    a0 = int(np.argmin(np.abs(lams - spec.fopd.lam_initial)))
+    good = np.nonzero(M[a0] >= spec.depth_margin * 1.02)[0]
+    if good.size == 0:
+        raise UnstableError(message("The PD^lambda stability map", f"a stabilising kd at lam = {lams[a0]:.3g}",
+                                    f"max margin {M[a0].max():.3g}", "widen lam_bounds or raise pd.kd_max."))
+    x0 = np.array([kp0, kd_of(lams[a0], kd_grid[good[0]]), lams[a0]])
+    scale = np.array([max(spec.pd.kp_max, 1.0) * 0.1, x0[1], 0.2])
+    best, res = _optimise(ev, make, x0 + np.array([0.02 * scale[0], 0.0, 0.0]), scale, "PD^lambda")
+    ctrl = best["ctrl"]
+    st = _final_check(ev, ctrl, "PD^lambda")
+    rec = {"map": {"lam": lams.tolist(), "kd_ratio": kd_grid.tolist(), "depth_margin": M.tolist()},
+           "first_guess": {"kp": float(x0[0]), "kd": float(x0[1]), "lam": float(x0[2])},
+           "evaluations": ev.n_eval, "optimiser": spec.optimiser, "optimiser_message": str(res.message),
+           **best["rec"], "verified": st}
+    return Controller("fopd", ctrl.kp, ctrl.kd, ctrl.lam, filter_hz=fz,
+                      info={"design": "map + " + spec.optimiser}), rec
+
+
+def design_loop_shaping(spec: BoringControlSpec, ev: Evaluator | None = None) -> tuple[Controller, dict]:
+    """Glover-McFarlane loop shaping on the Pade model; verified on the exact delay system."""
+    import control
+    from rotorlab.control import lti
+    from rotorlab.control.ncf import ncfsyn
+
+    ev = Evaluator(spec) if ev is None else ev
+    fz = (spec.filter.low_hz, spec.filter.high_hz)
+    G = pade_plant(ev.plant, spec.speed_rpm, spec.depth, spec.loop_shaping.pade_order)
+    Gf = control.ss(*band_pass_abcd(*fz)) * G
+    w0 = 2 * np.pi * ev.plant.frequency_hz
+    g0 = float(np.abs(lti.freq_response(Gf, [w0])).ravel()[0])
+    W2 = 1.0 / g0                                   # scale: shaped plant ~1 at the bar mode
+    cands = []
+    for k in spec.loop_shaping.weight_gains:
+        try:
+            r = ncfsyn(Gf, W1=float(k), W2=W2, factor=spec.loop_shaping.factor)
+        except (UnstableError, ValueError, np.linalg.LinAlgError) as exc:  # noqa: PERF203
+            cands.append({"weight_gain": k, "error": str(exc)})
+            continue
+        K = r.controller                             # u = -K y_f, y_f the filtered deflection (W2 inside)
+        Kss = lti.as_ss(K)
+        ctrl = Controller("loop_shaping", K=(np.asarray(Kss.A), np.asarray(Kss.B), np.asarray(Kss.C),
+                                             np.asarray(Kss.D)), filter_hz=fz,
+                          info={"weight_gain": float(k), "b_max": r.b_max, "gamma": r.gamma})
+        # the Pade model is order 11 (6 bar + 5 delay); the filter adds 2
+        c, rec = ev.cost(ctrl)
+        rec.update(weight_gain=k, b_max=r.b_max, plant_order=int(G.nstates))
+        cands.append({**rec, "ctrl": ctrl})
+    ok = [c for c in cands if c.get("feasible")]
+    if not ok:
+        ok = [c for c in cands if c.get("stable") and c.get("depth_margin", 0) >= spec.depth_margin
+              and not c.get("diverged", True)]
+    if not ok:
+        raise UnstableError(message("The loop-shaping design", "a candidate weight that stabilises the exact "
+                                    "delay system", [{k: v for k, v in c.items() if k != "ctrl"} for c in cands],
+                                    "change loop_shaping.weight_gains or the Pade order."))
+    best = min(ok, key=lambda c: c["peak_force_n"])
+    ctrl = best["ctrl"]
+    st = _final_check(ev, ctrl, "loop-shaping")
+    rec = {"candidates": [{k: v for k, v in c.items() if k != "ctrl"} for c in cands],
+           "pade_order": spec.loop_shaping.pade_order, "plant_order": int(G.nstates),
+           "controller_order": int(ctrl.K[0].shape[0]),
+           **{k: v for k, v in best.items() if k != "ctrl"}, "verified": st}
+    return ctrl, rec
