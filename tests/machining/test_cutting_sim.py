@@ -111,8 +111,7 @@ def _stacked_plant(scales):
         s = ModalStructure([120.0 * c, 310.0 / c], [0.03, 0.02], [[0.2, 0.05 * c], [0.1, 0.3]],
                            actuator_shapes=[[0.15 * c, -0.1]], sensor_shapes=[[0.15, -0.1 * c]])
         ps.append(CuttingPlant.from_structure(s, velocity_sensors=True))
-    return CuttingPlant(*(np.stack([getattr(p, k)[0] for p in ps]) for k in ("A", "Bf", "Bu", "Cd", "Cy", "Ca")),
-                        s_grid=np.linspace(0.0, 1.0, len(scales)))
+    return CuttingPlant.stack(ps, np.linspace(0.0, 1.0, len(scales)))
 
 
 @pytest.mark.parametrize("mode", ["ideal", "current"])

@@ -9,7 +9,9 @@ module         content
 =============  =======================================================================
 model          CuttingPlant (x' = A x + Bf F_cut + Bu F_act; d = Cd x, y = Cy x, g = Ca x;
                optional schedule grid), ProcessGeometry (chip/force directions, width,
-               feed, contact), SampledController (+ FractionalTerm), ActuatorLoop
+               feed, contact)
+loop           SampledController (+ FractionalTerm, Grunwald-Letnikov), ActuatorLoop
+               (force law F(i, g) of rotorlab.control.actuator, coil, amplifier, limits)
 discretise     exact step matrices: ZOH structure with the instantaneous cutting stiffness
                inside the exponential, first-order hold of the delayed surface
                (Van Loan 1978; Insperger & Stepan 2004 first-order semi-discretization)
@@ -33,6 +35,7 @@ Model per step ``k`` (``dt = T / steps_per_rev``, spindle angle ``theta_k = 2 pi
 API (exact signatures)::
 
     CuttingPlant(A, Bf, Bu, Cd, Cy=None, Ca=None, s_grid=None)
+    CuttingPlant.stack(plants, s_grid)
     CuttingPlant.from_structure(structure, velocity_sensors=False, Ca=None)
     ProcessGeometry(chip_dir, force_dir, width_scale=None, width_offset=None, feed_dir=None,
                     contact="linear")
@@ -65,15 +68,13 @@ Example: a single-mode turning tool cutting at 600 rpm settles at the static def
 False
 """
 
-from rotorlab.machining.cutting_sim.model import (
+from rotorlab.machining.cutting_sim.loop import (
     ACTUATOR_MODES,
-    CONTACTS,
     ActuatorLoop,
-    CuttingPlant,
     FractionalTerm,
-    ProcessGeometry,
     SampledController,
 )
+from rotorlab.machining.cutting_sim.model import CONTACTS, CuttingPlant, ProcessGeometry
 from rotorlab.machining.cutting_sim.reference import reference_simulate
 from rotorlab.machining.cutting_sim.result import CuttingSimResult, chatter_indicator
 from rotorlab.machining.cutting_sim.simulate import simulate_cutting

@@ -47,7 +47,8 @@ def reference_simulate(plant, geometry, speed_rpm, depth_m, feed_m_per_rev, *, d
     noise = rng.standard_normal((n_samp, ny)) * pr["noise_std"] if (c is not None and ny) else None
     fr = None if c is None else c.fractional
     w_gl = fr.weights() if fr is not None else None
-    e_hist: list[float] = []
+    e_hist = np.zeros(n_samp)            # GL input samples e_0, e_1, ...
+    n_e = 0
     xc = np.zeros(0 if c is None else c.nc)
     u_cmd = np.zeros(nu)
     current = np.zeros(nu)
@@ -75,11 +76,12 @@ def reference_simulate(plant, geometry, speed_rpm, depth_m, feed_m_per_rev, *, d
             y = M["Cy"] @ x + (noise[k // m] if noise is not None else 0.0)
             u_cmd = c.Cd @ xc + c.Dd @ y
             if fr is not None:
-                e_hist.append(float(y[fr.input_index]))
-                past = e_hist[::-1][: fr.memory + 1]
+                e_hist[n_e] = y[fr.input_index]
+                n_e += 1
+                L1 = min(fr.memory + 1, n_e)     # e_{k-j}, j = 0 .. L (zero before the start)
                 u_cmd = u_cmd.copy()
-                u_cmd[fr.output_index] += fr.gain * c.Ts ** (-fr.lam) * sum(
-                    w_gl[i] * past[i] for i in range(len(past)))
+                u_cmd[fr.output_index] += fr.gain * c.Ts ** (-fr.lam) * float(
+                    w_gl[:L1] @ e_hist[n_e - 1::-1][:L1])
             xc = c.Ad @ xc + c.Bd @ y
         g = M["Ca"] @ x
         f_act = np.zeros(nu)

@@ -10,12 +10,8 @@ import numpy as np
 from rotorlab.core.errors import ParameterError, message
 from rotorlab.machining.cutting_sim import kernel as K
 from rotorlab.machining.cutting_sim.discretise import discretise, schedule_index
-from rotorlab.machining.cutting_sim.model import (
-    ActuatorLoop,
-    CuttingPlant,
-    ProcessGeometry,
-    SampledController,
-)
+from rotorlab.machining.cutting_sim.loop import ActuatorLoop, SampledController
+from rotorlab.machining.cutting_sim.model import CuttingPlant, ProcessGeometry
 
 __all__ = ["simulate_cutting", "prepare", "MIN_STEPS_PER_REV"]
 
