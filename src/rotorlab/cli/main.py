@@ -35,6 +35,7 @@ COMMAND_MODULES = [
     "rotorlab.cli.diagnose",
     "rotorlab.cli.ballscrew",
     "rotorlab.cli.chatter",
+    "rotorlab.cli.boring",
     "rotorlab.cli.reproduce",
 ]
 
