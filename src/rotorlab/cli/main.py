@@ -9,8 +9,53 @@ from __future__ import annotations
 import importlib
 
 import typer
+from typer.core import TyperGroup
+
+try:  # recent typer carries its own copy of click
+    from typer._click import exceptions as click_exc
+except ImportError:  # pragma: no cover - older typer on the real click
+    from click import exceptions as click_exc
+
+
+class _UsageErrorLine(click_exc.ClickException):
+    """A command-line usage error printed as rotorlab's single ``error:`` line (exit 2)."""
+
+    exit_code = 2
+
+    def show(self, file=None) -> None:
+        typer.echo(f"error: {self.format_message()}", err=True)
+
+
+def _as_line(exc: click_exc.UsageError) -> _UsageErrorLine:
+    path = exc.ctx.command_path if exc.ctx is not None else "rotorlab"
+    text = " ".join(exc.format_message().split())
+    text = text if text.endswith((".", "?")) else text + "."
+    return _UsageErrorLine(f"{text} Fix: see `{path} --help` for the arguments and options.")
+
+
+class _Group(TyperGroup):
+    """Usage errors (a missing argument, an option's wrong type, a misspelt option or command)
+    are reported like every other input error: one ``error:`` line with a fix, exit code 2."""
+
+    def make_context(self, info_name, args, parent=None, **extra):
+        try:
+            return super().make_context(info_name, args, parent=parent, **extra)
+        except click_exc.NoArgsIsHelpError:
+            raise
+        except click_exc.UsageError as exc:
+            raise _as_line(exc) from None
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except click_exc.NoArgsIsHelpError:
+            raise
+        except click_exc.UsageError as exc:
+            raise _as_line(exc) from None
+
 
 app = typer.Typer(
+    cls=_Group,
     name="rotorlab",
     help="Dynamics, fault diagnosis and active vibration control of rotating machinery.\n\n"
     "Example: rotorlab reproduce --only chapter3 --out results/\n\n"
