@@ -387,3 +387,18 @@ def test_scheduled_static_deflection_follows_the_location():
     s_rev = np.arange(n_revs)[50:] / n_revs
     ref = KF * b * feed / (k0 * (1 + s_rev))
     assert np.abs(ps - ref).max() < 2e-3 * ref.max()
+
+
+def test_chatter_verdict_and_frequency():
+    # above the exact critical depth (fly-over): chatter near the Tlusty-Tobias chatter frequency;
+    # below it the entry transient decays: no chatter (reference: critical_depth with its frequency)
+    from rotorlab.stability.tlusty import critical_depth
+
+    st = single_mode()
+    bc, fc = (float(v[0]) for v in critical_depth([[KF]], [600.0], structure=st, return_frequency=True))
+    plant = CuttingPlant.from_structure(st)
+    geom = ProcessGeometry([[1.0]], [[KF]], contact="fly_over")
+    above = simulate_cutting(plant, geom, 600.0, 1.1 * bc, 1e-4, n_revs=300, steps_per_rev=300).summary()
+    below = simulate_cutting(plant, geom, 600.0, 0.9 * bc, 1e-4, n_revs=300, steps_per_rev=300).summary()
+    assert above["chatter"] and above["tool_left_cut"] and not below["chatter"]
+    assert above["chatter_frequency_hz"] == pytest.approx(fc, rel=0.03)

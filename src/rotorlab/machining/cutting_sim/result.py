@@ -125,13 +125,39 @@ class CuttingSimResult(Result):
         n = self.data.sizes["rev"]
         return slice(n - max(int(round(n * last_fraction)), min(n, 3)), n)
 
-    def chatter(self, last_fraction: float = 0.5, threshold: float = 0.02) -> dict[str, Any]:
-        """:func:`chatter_indicator` over the last part of the run with a verdict."""
+    def chatter(self, last_fraction: float = 0.5, threshold: float = 0.02,
+                growth_tol: float = 2e-3) -> dict[str, Any]:
+        """:func:`chatter_indicator` over the last part of the run with a verdict.
+
+        Chatter: the run diverged, or the once-per-revolution spread exceeds ``threshold`` and
+        either the vibration grows (``growth_per_rev > 1 + growth_tol``) or the tool leaves the
+        cut (some chip ``h <= 0``: the fly-over limit cycle).  A decaying transient or a stationary
+        noise-driven vibration that keeps the tool in the cut is not chatter.  Also returns
+        ``left_cut`` and ``frequency_hz``, the largest non-synchronous peak of the recorded edge
+        displacement (:func:`rotorlab.signal.indicators.dominant_chatter_frequency`; NaN when the
+        record is too short or too coarse).
+        """
         sl = self.revolutions(last_fraction)
         d = self.data
         ind = chatter_indicator(d["rev_p_start"].values[sl], d["rev_p_min"].values[sl], d["rev_p_max"].values[sl])
-        chat = self.diverged or (ind["spread"] > threshold and not (ind["growth_per_rev"] < 0.999))
-        return {**ind, "chatter": bool(chat)}
+        left = bool(np.any(d["rev_h_min"].values[sl] <= 0.0))
+        chat = self.diverged or (ind["spread"] > threshold and (ind["growth_per_rev"] > 1 + growth_tol or left))
+        return {**ind, "left_cut": left, "chatter": bool(chat), "frequency_hz": self._frequency(last_fraction)}
+
+    def _frequency(self, last_fraction: float) -> float:
+        from rotorlab.signal.indicators import dominant_chatter_frequency
+
+        a = self.data.attrs
+        t = self.data["time_s"].values
+        p = self.data["p_m"].values
+        sel = t >= t[-1] * (1 - last_fraction) if t.size else t
+        fs = 1.0 / (a["dt_s"] * a["record_every"])
+        if sel.sum() < 64 or not np.all(np.isfinite(p[sel])):
+            return float("nan")
+        try:
+            return float(dominant_chatter_frequency(p[sel] - p[sel].mean(), fs, 1.0 / a["revolution_s"]))
+        except ValueError:
+            return float("nan")
 
     def summary(self) -> dict[str, Any]:
         """Actuator peaks/RMS vs limits, saturation, divergence, chatter and surface-error figures.
@@ -159,14 +185,15 @@ class CuttingSimResult(Result):
         if d.sizes["rev"] >= 3:
             ch = self.chatter()
             out.update({"chatter": ch["chatter"], "once_per_rev_spread": ch["spread"],
-                        "growth_per_rev": ch["growth_per_rev"], "vibration_amplitude_m": ch["amplitude_m"]})
+                        "growth_per_rev": ch["growth_per_rev"], "vibration_amplitude_m": ch["amplitude_m"],
+                        "tool_left_cut": ch["left_cut"], "chatter_frequency_hz": ch["frequency_hz"]})
             sm = d["rev_surf_mean"].values[sl]
             out.update({"surface_error_mean_m": float(np.mean(sm)), "surface_error_std_m": float(np.std(sm)),
                         "surface_peak_to_valley_m": float(np.max(d["rev_surf_max"].values[sl])
                                                           - np.min(d["rev_surf_min"].values[sl]))})
         else:
             out.update({"chatter": bool(a["diverged"]), "once_per_rev_spread": None, "growth_per_rev": None,
-                        "vibration_amplitude_m": None, "surface_error_mean_m": None, "surface_error_std_m": None,
+                        "vibration_amplitude_m": None, "tool_left_cut": None, "chatter_frequency_hz": None, "surface_error_mean_m": None, "surface_error_std_m": None,
                         "surface_peak_to_valley_m": None})
         return jsonable(out)
 

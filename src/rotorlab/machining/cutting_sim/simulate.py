@@ -143,7 +143,7 @@ def prepare(plant, geometry, speed_rpm, depth_m, feed_m_per_rev, *, duration_s=N
     tables = geometry.on_steps(N)
     constant = geometry.is_constant
     mats = discretise(plant, tables, depth, dt, constant)
-    act = dict(mode=0, inv_gap=0, stiff=0, k=1.0, i0=0.0, gap=1.0, k_i=1.0, k_x=0.0, f_lim=math.inf,
+    act = dict(mode=0, inv_gap=0, stiff=0, k=1.0, i0=0.0, gap=1.0, k_i=math.inf, k_x=0.0, f_lim=math.inf,
                i_lim=math.inf, v_lim=math.inf, R=0.0, L=0.0, Ka=0.0, a_R=1.0, a_c=1.0)
     if actuator is not None:
         pr = actuator.params
