@@ -13,6 +13,7 @@ from pathlib import Path
 import typer
 
 from rotorlab.cli.common import check_out_dir, echo_summary, guarded, staged_output, write_summary
+from rotorlab.core import budget
 
 _HELP = """Precision control of a ball screw drive: position/mass-dependent plant, cascade
 P-PI, loop shaping (low and high gain), interpolated gain-scheduled loop shaping and the
@@ -60,9 +61,11 @@ def register(app: typer.Typer) -> None:
         config: Path = typer.Argument(..., help="TOML file with a \\[ballscrew] table."),
         out: Path = typer.Option(Path("results/ballscrew"), "--out", help="Output directory."),
         quick: bool = typer.Option(False, "--quick", help="Coarser frequency/position tables."),
+        yes: bool = typer.Option(False, "--yes", help=budget.YES_HELP),
     ):
         check_out_dir(out)
-        s = _run(config, out, quick)
+        with budget.confirm_long(yes):
+            s = _run(config, out, quick)
         echo_summary({"max_error_um": {k: round(v["max_error_um"], 1) for k, v in
                                        s["abrupt"].items() if isinstance(v, dict)},
                       "out": str(out)})

@@ -23,6 +23,7 @@ import numpy as np
 import typer
 
 from rotorlab.cli.common import check_out_dir, guarded, is_tty, staged_output, write_summary
+from rotorlab.core import budget
 
 _HELP = """Milling chatter: time-domain simulation of every cut (speeds x depths), Floquet
 verdict (stable / period doubling / Hopf), chatter indicators (once-per-revolution section,
@@ -79,12 +80,27 @@ def _indicators(sim, lab, xl, yl, xm, fs) -> dict:
             "hht_band_hz": [lo, hi]}
 
 
+def _check_cost(cfg, pts) -> None:
+    """Refuse, before the first cut, a set of cuts that exhausts memory or runs for hours."""
+    from rotorlab.machining.milling_sim import estimate_milling, steps_per_tooth
+
+    teeth = int(cfg.milling.n_teeth)
+    ests = [estimate_milling(cfg.milling, int(np.ceil(cfg.cut.duration * n * teeth / 60.0 * steps_per_tooth(
+        n, teeth, cfg.cut.sample_rate_hz)))) for n, _ in pts]
+    biggest = max(ests, key=lambda e: e.memory_bytes)
+    budget.check(budget.Estimate(
+        f"The {len(pts)} simulated cuts of [cut]", biggest.memory_bytes,
+        sum(e.seconds for e in ests), f"{len(pts)} cuts, the largest {biggest.counts}",
+        "use fewer speeds or depths, a lower sample_rate_hz or a shorter duration."))
+
+
 def _cuts(cfg, stage: Path) -> tuple[list[dict], dict]:
     """Simulate, label and measure every cut; save each simulation. Returns entries and plot data."""
     from rotorlab.machining.milling_sim import floquet_label, simulate_milling
 
     cut = cfg.cut
     pts = [(float(n), float(w)) for w in cut.depths for n in cut.speeds_rpm]
+    _check_cost(cfg, pts)
     rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(cut.seed).spawn(len(pts))]
     entries, plots = [], {}
     for (n, w), rng in zip(_progress(pts, "cuts"), rngs, strict=True):
@@ -322,9 +338,11 @@ def register(app: typer.Typer) -> None:
                                       "(optional [regulate], [cnn])."),
         out: Path = typer.Option(Path("results/chatter"), "--out", help="Output directory."),
         workers: int = typer.Option(1, "--workers", help="Sweep worker processes for the CNN grid."),
+        yes: bool = typer.Option(False, "--yes", help=budget.YES_HELP),
     ):
         check_out_dir(out)
-        s = run_chatter(config, out, workers)
+        with budget.confirm_long(yes):
+            s = run_chatter(config, out, workers)
         for w in s["warnings"]:
             typer.echo(f"warning: {w}", err=True)
         for e in s["cuts"]:

@@ -14,6 +14,8 @@ from pathlib import Path
 import typer
 
 from rotorlab.cli.common import check_out_dir, echo_summary, guarded, staged_output, write_summary
+from rotorlab.core import budget
+from rotorlab.core.interrupt import keeps_store
 
 _HELP = """Stability lobes (critical depth of cut versus spindle speed) of a machining process.
 
@@ -82,8 +84,10 @@ def register(app: typer.Typer) -> None:
         resolution: int = typer.Option(None, "--resolution",
                                        help="Steps per period m, or collocation intervals (spectral)."),
         workers: int = typer.Option(1, "--workers", help="Sweep worker processes."),
+        yes: bool = typer.Option(False, "--yes", help=budget.YES_HELP),
     ):
         check_out_dir(out)
-        summary = _run(config, out, method, resolution, workers)
+        with budget.confirm_long(yes), keeps_store(out / "sweep_store", "lobe diagrams"):
+            summary = _run(config, out, method, resolution, workers)
         echo_summary({"min_critical_depth_m": summary["min_critical_depth_m"],
                       "process": summary["process"], "method": summary["method"], "out": str(out)})

@@ -14,6 +14,7 @@ import typer
 from pydantic import Field
 
 from rotorlab.cli.common import check_out_dir, echo_summary, guarded, staged_output, write_summary
+from rotorlab.core import budget
 from rotorlab.core.errors import ParameterError, message
 from rotorlab.core.spec import Spec, Unit, missing_table_message, read_toml
 
@@ -205,9 +206,11 @@ def register(app: typer.Typer) -> None:
         ross: bool = typer.Option(False, "--ross", help="CONFIG is a ROSS rotor save file."),
         speeds: str | None = typer.Option(None, "--speeds",
                                           help="Campbell speeds in Hz: 'start:stop:count' or 'a,b,c'."),
+        yes: bool = typer.Option(False, "--yes", help=budget.YES_HELP),
     ):
         check_out_dir(out)
-        summary = run_modal_study(config, out, ross=ross, speeds=speeds)
+        with budget.confirm_long(yes):
+            summary = run_modal_study(config, out, ross=ross, speeds=speeds)
         for note in summary["notes"]:
             typer.echo(f"warning: {note}", err=True)
         echo_summary(summary["modal"], ["natural_frequencies_hz"])

@@ -18,6 +18,8 @@ from pathlib import Path
 import typer
 
 from rotorlab.cli.common import check_out_dir, echo_summary, guarded, staged_output, write_summary
+from rotorlab.core import budget
+from rotorlab.core.interrupt import keeps_store
 from rotorlab.core.spec import read_toml
 
 HELP = (
@@ -36,6 +38,7 @@ def rub_command(
                                   "\\[rub], \\[crack], \\[simulation] tables)."),
     out: Path = typer.Option(None, "--out", help="Output directory (default results/<name>)."),
     workers: int = typer.Option(None, "--workers", help="Local worker processes."),
+    yes: bool = typer.Option(False, "--yes", help=budget.YES_HELP),
 ) -> None:
     import matplotlib
 
@@ -48,7 +51,8 @@ def rub_command(
     out = Path(out) if out is not None else Path("results") / Path(config).stem
     check_out_dir(out)
     data = read_toml(config)
-    result = map_from_config(data, store_dir=out / "store", workers=workers)
+    with budget.confirm_long(yes), keeps_store(out / "store"):
+        result = map_from_config(data, store_dir=out / "store", workers=workers)
     base = {k: v for k, v in data.items() if k != "map"}
     summary = result.summary()
     summary["labels"] = result.labels().ravel().tolist()

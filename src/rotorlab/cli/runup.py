@@ -16,6 +16,7 @@ from pathlib import Path
 import typer
 
 from rotorlab.cli.common import check_out_dir, echo_summary, guarded, staged_output, write_summary
+from rotorlab.core import budget
 from rotorlab.core.errors import ParameterError, message
 from rotorlab.rotor.runup.config import build_inputs
 
@@ -90,7 +91,9 @@ def register(app: typer.Typer) -> None:
         config: Path = typer.Argument(..., help="TOML with [model], [runup] and optional "
                                       "[bearing], [crack], [controller], [spectrogram]."),
         out: Path = typer.Option(Path("results/runup"), "--out", help="Output directory."),
+        yes: bool = typer.Option(False, "--yes", help=budget.YES_HELP),
     ):
         check_out_dir(out)
-        summ = run_runup(config, out)
+        with budget.confirm_long(yes):
+            summ = run_runup(config, out)
         echo_summary(summ, ["duration_s", "final_speed_hz", "steps_accepted", "wall_time_s"])

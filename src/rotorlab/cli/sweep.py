@@ -21,7 +21,9 @@ from typing import Any
 import typer
 
 from rotorlab.cli.common import check_out_dir, echo_summary, guarded, staged_output, write_summary
+from rotorlab.core import budget
 from rotorlab.core.errors import ConfigError, message
+from rotorlab.core.interrupt import keeps_store
 from rotorlab.core.spec import read_toml
 
 _SWEEP_KEYS = {"analysis", "base", "grid", "zip", "batch_size", "workers"}
@@ -117,6 +119,7 @@ def sweep_command(
                                       help="Compute the failed points again."),
     progress: bool = typer.Option(None, "--progress/--no-progress",
                                   help="Progress bar on stderr (default: if a terminal)."),
+    yes: bool = typer.Option(False, "--yes", help=budget.YES_HELP),
 ) -> None:
     import os
 
@@ -130,12 +133,13 @@ def sweep_command(
     elif os.environ.get("DASK_SCHEDULER_ADDRESS"):
         check_scheduler_address(os.environ["DASK_SCHEDULER_ADDRESS"])
     spec = load_sweep_file(config)
-    result = run_sweep(
-        spec["analysis"], spec["grid"], out / "store", base=spec["base"],
-        batch_size=batch_size if batch_size is not None else spec["batch_size"],
-        workers=workers if workers is not None else spec["workers"], scheduler=scheduler,
-        progress=True if progress is None else ("always" if progress else False),
-        resume=not no_resume, force=force, retry_failed=retry_failed)
+    with budget.confirm_long(yes), keeps_store(out / "store"):
+        result = run_sweep(
+            spec["analysis"], spec["grid"], out / "store", base=spec["base"],
+            batch_size=batch_size if batch_size is not None else spec["batch_size"],
+            workers=workers if workers is not None else spec["workers"], scheduler=scheduler,
+            progress=True if progress is None else ("always" if progress else False),
+            resume=not no_resume, force=force, retry_failed=retry_failed)
     summary = result.summary()
     summary["analysis"] = spec["analysis"]
     with staged_output(out) as stage:

@@ -256,3 +256,8 @@ def time_steps(what: str, n_steps: float, n_state: int, fix: str, *, stored_valu
                     float(n_steps) * sps,
                     f"{n_steps:.3g} steps of a {n_state}-state system, "
                     f"{stored_values:.3g} stored values", fix)
+
+
+#: Help text of the CLI's ``--yes`` option (commands whose runs can take hours).
+YES_HELP = ("Run even if the estimated run time exceeds an hour (without it such a request is "
+            "refused before it starts).")

@@ -98,3 +98,30 @@ def deferred_sigint():
         if installed:
             signal.signal(signal.SIGINT, previous)
     flag.check()
+
+
+@contextlib.contextmanager
+def keeps_store(store, what: str = "points"):
+    """Turn a Ctrl-C inside the block into :class:`Interrupted` naming a resumable store.
+
+    If the store does not exist (yet), the Ctrl-C passes through unchanged ("nothing was
+    written").
+
+    Parameters
+    ----------
+    store : path
+        The sweep store directory the finished work is in.
+    what : str
+        What the store holds (``"points"``, ``"lobe diagrams"``).
+    """
+    try:
+        yield
+    except Interrupted:
+        raise
+    except KeyboardInterrupt:
+        from pathlib import Path
+
+        if not Path(store).is_dir():  # interrupted before the store was made: nothing kept
+            raise
+        raise Interrupted(f"the finished {what} are kept in {store}; run the same command "
+                          "again to resume.") from None

@@ -251,6 +251,13 @@ def compute_lobes(spec: LobesSpec, store_dir=None, workers: int = 1) -> Machinin
         name = spec.sweep.parameter
         procs = [spec.process.replace(**{name: v}) for v in spec.sweep.values]
         values = [float(getattr(p, name)) for p in procs]
+    if ENGINE_METHODS[spec.method] != "tlusty":  # the cost of every diagram, checked first
+        from rotorlab.machining import build_model
+        from rotorlab.stability.lobes import estimate_cost
+
+        estimate_cost(build_model(spec.process), len(procs) * speeds.size * 20,
+                      ENGINE_METHODS[spec.method], spec.resolution,
+                      f"The stability lobes ({len(procs)} diagram(s) of {speeds.size} speeds)")
     depth = np.full((len(procs), speeds.size), np.nan)
     freq = np.full_like(depth, np.nan)
     engine_used = "in-process"

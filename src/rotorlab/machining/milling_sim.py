@@ -239,6 +239,22 @@ def steps_per_tooth(speed_rpm: float, n_teeth: int, fs_hz: float) -> int:
     return int(100 * math.ceil(tau * fs_hz / 100.0 - 1e-9))
 
 
+def estimate_milling(spec: MillingSpec, n_steps: int, what: str = "The milling simulation"):
+    """Cost of a milling simulation of ``n_steps`` RK4 steps (:mod:`rotorlab.core.budget`).
+
+    Memory: the state history (6 values per step), the cut surface of every tooth and the
+    result copies. Time: four force and right-hand-side evaluations per step, about
+    0.1 us each per tooth (rough).
+    """
+    from rotorlab.core import budget
+
+    nt = int(spec.n_teeth)
+    return budget.time_steps(what, n_steps, 4,
+                             "lower sample_rate_hz (20 kHz resolves the tool modes) or shorten "
+                             "the duration.", stored_values=(n_steps + 1) * (8 + nt),
+                             seconds_per_step=4 * (1e-7 * nt + 1e-7))
+
+
 def simulate_milling(spec: MillingSpec, speed_rpm: float, depth_m: float, *,
                      feed_per_tooth_m: float = 1e-4, duration_s: float = 2.0,
                      fs_hz: float = 20000.0, contact: Literal["fly_over", "thesis", "linear"] = "fly_over",
@@ -289,6 +305,10 @@ def simulate_milling(spec: MillingSpec, speed_rpm: float, depth_m: float, *,
     tau = 60.0 / (speed_rpm * spec.n_teeth)
     dt = tau / n_tau
     n_steps = int(math.ceil(duration_s / dt))
+    from rotorlab.core import budget
+
+    budget.check(estimate_milling(spec, n_steps, f"The milling simulation at {speed_rpm:g} rpm "
+                                  f"({duration_s:g} s in steps of {dt:.3g} s)"))
     from rotorlab.machining.forces import immersion_angles
 
     phi_st, phi_ex = immersion_angles(spec.radial_immersion, spec.mode)

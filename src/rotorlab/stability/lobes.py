@@ -577,6 +577,36 @@ def _check_grid(speeds_rpm, depth_max_m):
     return speeds
 
 
+def estimate_cost(model: RegenerativeModel, n_evaluations: int, method: str, order,
+                  what: str):
+    """Rough cost of ``n_evaluations`` stability evaluations (:mod:`rotorlab.core.budget`).
+
+    An evaluation is the spectral radius of a monodromy matrix of size ``N``: ``N = d + m
+    d / 2`` for the step methods (``d`` structure states, ``m`` steps per period, the delayed
+    positions kept; Insperger & Stepan, *Semi-Discretization for Time-Delay Systems*,
+    Springer 2011, ch. 3) and ``N = d p / 2`` for the collocation (``p`` intervals, default
+    12), eigenvalues at ``25 N^3`` flop plus ``m`` structured products of ``2 d N^2`` flop.
+    Measured on the bundled configs with 40 speeds (semi1, m = 40): 10-20 ms per
+    evaluation against 8.5-29 ms predicted.
+    """
+    from rotorlab.core import budget
+
+    d = int(model.closed_structure().A0.shape[0])
+    if method == "exact":
+        N, m = d, 1
+    elif method == "spectral":
+        m = int(order) if order is not None else 12
+        N = max(d, d * m // 2)
+    else:
+        m = int(order) if order is not None else 40
+        N = d + m * d // 2
+    per = (25.0 * N**3 + 2.0 * m * d * N**2) / budget.FLOPS
+    return budget.check(budget.Estimate(
+        what, 6 * 16.0 * N * N, n_evaluations * per,
+        f"{n_evaluations} evaluations of a {N} x {N} monodromy matrix",
+        "use fewer speeds (n_speeds) or depths, or a smaller resolution."))
+
+
 def lobes(model: RegenerativeModel, speeds_rpm, depth_max_m: float, method: str = "spectral",
           order: int | None = None, n_scan: int = 8, rtol: float = 1e-5,
           reference_frequency_hz: float | None = None) -> LobesResult:
@@ -624,6 +654,9 @@ def lobes(model: RegenerativeModel, speeds_rpm, depth_max_m: float, method: str 
         raise ParameterError(message("'n_scan'", "an integer >= 2", n_scan, "give e.g. n_scan=24."))
     if not (0 < rtol < 0.1):
         raise ParameterError(message("'rtol'", "a number in (0, 0.1)", rtol, "give e.g. 1e-6."))
+    # about 20 evaluations per speed (scan + refinement) on the bundled configs
+    estimate_cost(model, speeds.size * (int(n_scan) + 12), method, order,
+                  f"The stability lobes of '{model.name}' ({speeds.size} speeds)")
     t0 = time.perf_counter()
     with single_threaded():
         if method == "exact":
@@ -699,6 +732,9 @@ def stability_map(model: RegenerativeModel, speeds_rpm, depths_m, method: str = 
     _check_method(method)
     depths = np.atleast_1d(np.asarray(depths_m, float))
     speeds = _check_grid(speeds_rpm, float(depths.max()) if depths.size else -1.0)
+    estimate_cost(model, speeds.size * depths.size, method, order,
+                  f"The stability map of '{model.name}' ({speeds.size} speeds x "
+                  f"{depths.size} depths)")
     t0 = time.perf_counter()
     with single_threaded():
         ev = _evaluator(model, speeds, method, order)

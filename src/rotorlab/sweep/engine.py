@@ -525,6 +525,9 @@ def run_sweep(func: Callable | str, grid: Grid, store_dir: str | Path, *,
         done = store.completed_keys(include_failed=not retry_failed)
         todo = collections.deque((p.key, p.values) for p in grid.points() if p.key not in done)
         n_before = len(grid) - len(todo)
+        from rotorlab.sweep.cost import check_sweep  # points x cost, before any point runs
+
+        check_sweep(func, grid, base, len(todo), None if scheduler is not None else workers)
         stats = {"points_computed": 0, "points_failed_now": 0, "tasks": 0}
         backend = None
         bar = None

@@ -198,6 +198,14 @@ def simulate_lpv(tables: LpvTables, t_end: float, inputs, x0=None, dt: float = 1
     every = max(1, int(round(record_dt / h)))
     h = min(h, record_dt / every)
     n_steps = int(np.ceil(t_end / h))
+    from rotorlab.core import budget
+
+    n = tables.A.shape[1]
+    budget.check(budget.time_steps(
+        f"The ball-screw simulation ({t_end:g} s in steps of {h:.3g} s)", n_steps, n,
+        "use a larger dt (1e-4 s resolves the ball-screw modes) or shorter durations.",
+        stored_values=(2 * n_steps + 1) * 4 + (n_steps / every + 1) * 5,
+        seconds_per_step=4 * (2.0 * n * n / budget.FLOPS + 2e-7)))
     th = np.arange(2 * n_steps + 1) * (0.5 * h)
     W = np.ascontiguousarray(np.asarray(inputs(th), float))
     if W.shape != (th.size, 3):

@@ -325,7 +325,7 @@ def runup_steps(model, spec: RunupSpec) -> float:
 
 
 def estimate_runup(model, spec: RunupSpec, n_channels: int, *, n_balls: int = 0,
-                   what: str = "The run-up"):
+                   what: str = "The run-up", check: bool = True):
     """Estimate and check the cost of a run-up before it runs (:mod:`rotorlab.core.budget`).
 
     Steps: the explicit DOP853 step is bounded by its stability limit, about
@@ -347,6 +347,9 @@ def estimate_runup(model, spec: RunupSpec, n_channels: int, *, n_balls: int = 0,
         Balls of the nonlinear bearings (each costs a contact-force evaluation).
     what : str
         The request's name in messages.
+    check : bool
+        Apply :func:`rotorlab.core.budget.check` and the step-budget check (False: only
+        estimate, e.g. to add up the points of a sweep).
 
     Returns
     -------
@@ -369,6 +372,8 @@ def estimate_runup(model, spec: RunupSpec, n_channels: int, *, n_balls: int = 0,
            else "shorten duration_s, or use a reduced model (fewer DOFs)")
     est = budget.time_steps(what, min(steps, spec.max_steps), 2 * n, fix + ".",
                             stored_values=n_samp * (n_channels + 3), seconds_per_step=sps)
+    if not check:
+        return est
     budget.check(est)
     if steps > 2 * spec.max_steps:
         raise ParameterError(message(

@@ -1,0 +1,84 @@
+"""The cost of a sweep before it runs: points x the estimated cost of one point.
+
+:func:`check_sweep` estimates one point of the grid with the analysis's own estimator
+(:data:`ESTIMATORS`: analysis target -> function ``config -> Estimate``), multiplies by the
+points still to compute and the workers sharing them, and applies the policy of
+:mod:`rotorlab.core.budget` (memory refused, hours need ``--yes`` on the CLI). Analyses
+without an estimator are not checked here (each point still checks itself).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Mapping
+from typing import Any
+
+__all__ = ["ESTIMATORS", "check_sweep"]
+
+
+def _runup(config: dict[str, Any]):
+    from rotorlab.rotor.runup.config import inputs_from_dict
+    from rotorlab.rotor.runup.simulate import estimate_runup
+
+    model, runup, bearing, _, ctrl, _ = inputs_from_dict(config)
+    n_ch = 2 * len(runup.output_stations or model.stations)
+    if ctrl is not None:
+        n_ch += len(ctrl.sensors) + len(ctrl.A)
+    return estimate_runup(model, runup, n_ch, n_balls=bearing.n_balls if bearing else 0,
+                          what="A run-up point", check=False)
+
+
+#: Analysis target ("module:function") -> estimator of one point's cost.
+ESTIMATORS: dict[str, Callable[[dict], Any]] = {
+    "rotorlab.rotor.runup.config:sweep_metrics": _runup,
+}
+
+
+def check_sweep(func, grid, base: Mapping[str, Any] | None, n_todo: int,
+                workers: int | None):
+    """Estimate and check a sweep of ``n_todo`` points (the first grid point stands for all).
+
+    Parameters
+    ----------
+    func : callable or str
+        The analysis (a registered name, a ``"module:function"`` path or a function).
+    grid : Grid
+        The points.
+    base : dict, optional
+        Base configuration.
+    n_todo : int
+        Points still to compute.
+    workers : int, optional
+        Workers sharing them (None: one per core).
+
+    Returns
+    -------
+    Estimate or None
+        None when the analysis has no estimator.
+
+    Raises
+    ------
+    ParameterError
+        If the sweep would exhaust memory, or run for hours without ``--yes`` on the CLI.
+    """
+    from rotorlab.core import budget
+    from rotorlab.sweep.analyses import target_of
+    from rotorlab.sweep.grid import apply_overrides, unflatten
+
+    if n_todo <= 0:
+        return None
+    if isinstance(func, str):
+        target = target_of(func)
+    else:
+        target = f"{getattr(func, '__module__', '')}:{getattr(func, '__name__', '')}"
+    est_fn = ESTIMATORS.get(target)
+    if est_fn is None:
+        return None
+    point = grid.point(0)
+    config = apply_overrides(base, point) if base is not None else unflatten(point.values)
+    one = est_fn(config)
+    par = workers if workers and workers > 0 else (os.cpu_count() or 1)
+    total = one.times(n_todo, parallel=par,
+                      what=f"The sweep of {n_todo} points ({par} worker(s))",
+                      fix=f"use fewer grid values, or make each point cheaper ({one.fix})")
+    return budget.check(total)
