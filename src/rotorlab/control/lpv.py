@@ -35,6 +35,7 @@ Skogestad, S., Postlethwaite, I. (2005). Multivariable Feedback Control, sec. 9.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -233,7 +234,7 @@ def polytopic_state_feedback(vertices, gamma: float | None = None, scheduled: bo
 
 @dataclass(frozen=True)
 class PolytopicOFResult:
-    """Polytopic LPV output-feedback design.
+    """Polytopic LPV output-feedback design with its certificate.
 
     Attributes
     ----------
@@ -243,11 +244,37 @@ class PolytopicOFResult:
         Guaranteed level on the polytope (quadratic H-infinity performance).
     gamma_opt : float
         Smallest level found by the LMI (the controllers use ``gamma >= gamma_opt``).
+    X, Y : ndarray of shape (n, n)
+        The certificate in the plant's own (unscaled) coordinates and time: ``Y`` is the
+        plant block of the closed-loop Lyapunov matrix ``P_cl``, ``X`` the plant block of
+        ``P_cl^-1`` (Scherer et al. 1997 notation); ``[[X, I], [I, Y]] > 0``.
+    pole_bound : float or None
+        Radius (rad/s) of the disk that contains every closed-loop pole on the polytope
+        (LMI region of Chilali & Gahinet 1996), if one was imposed.
+    scaling : dict
+        ``time_scale`` (rad/s) and ``state_scale`` (diagonal, plant units per scaled unit)
+        used to condition the LMIs; ``condition_margin`` (smallest eigenvalue of
+        ``[[X, I], [I, Y]]`` in the scaled problem).
+    vertices : list of control.StateSpace
+        The generalised plants the design was made for (for :meth:`check_certificate`).
+    nmeas, ncon : int
+        Partition of the generalised plant.
+    N : ndarray of shape (n, n), optional
+        Controller-coordinate factor of the certificate (``M N^T = I - X Y``; identity when
+        omitted) in the coordinates of :attr:`vertex_controllers`.
     """
 
     vertex_controllers: list
     gamma: float
     gamma_opt: float
+    X: np.ndarray | None = None
+    Y: np.ndarray | None = None
+    pole_bound: float | None = None
+    scaling: dict | None = None
+    vertices: list | None = None
+    nmeas: int = 1
+    ncon: int = 1
+    N: np.ndarray | None = None
 
     def controller(self, weights):
         """Interpolated controller ``sum p_i K(Pi_i)`` (eq. 7.33-7.34) for convex weights."""
@@ -261,10 +288,161 @@ class PolytopicOFResult:
                     zip(p, self.vertex_controllers, strict=True)) for k in "ABCD"]
         return control.ss(*mats)
 
+    def controller_poles_max(self) -> float:
+        """Largest modulus of the vertex controllers' poles (rad/s)."""
+        return float(max((np.abs(np.linalg.eigvals(np.asarray(K.A, float))).max()
+                          for K in self.vertex_controllers if K.nstates), default=0.0))
+
+    def check_certificate(self) -> dict:
+        """Independent check of the certificate (numpy only, no solver).
+
+        Rebuilds the closed-loop Lyapunov matrix ``P_cl = Pi2 Pi1^-1`` from ``(X, Y, N)`` with
+        ``M = (I - X Y) N^-T`` and, at every vertex with its vertex controller, the
+        bounded-real-lemma matrix ``[[A^T P + P A, P B, C^T], [B^T P, -g I, D^T], [C, D, -g I]]``
+        (Boyd et al. 1994, sec. 2.7.3); quadratic H-infinity performance on the polytope holds
+        when ``P_cl > 0`` and every such matrix is negative definite (the matrices are affine
+        in the convex weights because B2, C2, D12, D21 are parameter independent). With a
+        pole bound ``r`` it also checks ``[[-r P, P A], [A^T P, -r P]] < 0``.
+
+        Returns
+        -------
+        dict
+            ``P_min_eig`` (> 0 required), ``brl_max_eig`` (largest over the vertices of the
+            largest eigenvalue normalised by ``||P||``; < 0 required), ``region_max_eig``
+            (same for the disk; None without a bound), ``ok`` (bool).
+        """
+        if self.X is None or self.vertices is None:
+            raise ParameterError(message("check_certificate()", "a result holding X, Y and the vertices",
+                                         "a result without them", "re-run polytopic_output_feedback."))
+        X, Y = self.X, self.Y
+        n = X.shape[0]
+        In = np.eye(n)
+        N = In if self.N is None else np.asarray(self.N, float)
+        M = np.linalg.solve(N, (In - X @ Y).T).T
+        Pi1 = np.block([[X, In], [M.T, np.zeros((n, n))]])
+        Pi2 = np.block([[In, Y], [np.zeros((n, n)), N.T]])
+        P = np.linalg.solve(Pi1.T, Pi2.T).T
+        P = 0.5 * (P + P.T)
+        pn = np.linalg.norm(P, 2)
+        out = {"P_min_eig": float(np.linalg.eigvalsh(P).min() / pn), "brl_max_eig": -np.inf,
+               "region_max_eig": None if self.pole_bound is None else -np.inf}
+        for G, K in zip(self.vertices, self.vertex_controllers, strict=True):
+            cl = lti.closed_loop(G, K, self.nmeas, self.ncon)
+            A, B, C, D = (np.asarray(getattr(cl, k), float) for k in "ABCD")
+            nz, nw = D.shape
+            g = self.gamma
+            Lm = np.block([[A.T @ P + P @ A, P @ B, C.T], [B.T @ P, -g * np.eye(nw), D.T],
+                           [C, D, -g * np.eye(nz)]])
+            sc = max(pn * np.linalg.norm(A, 2), 1.0)
+            out["brl_max_eig"] = max(out["brl_max_eig"], float(np.linalg.eigvalsh(0.5 * (Lm + Lm.T)).max() / sc))
+            if self.pole_bound is not None:
+                r = self.pole_bound
+                R = np.block([[-r * P, P @ A], [A.T @ P, -r * P]])
+                out["region_max_eig"] = max(out["region_max_eig"],
+                                            float(np.linalg.eigvalsh(0.5 * (R + R.T)).max() / (r * pn)))
+        out["ok"] = bool(out["P_min_eig"] > 0 and out["brl_max_eig"] < 0
+                         and (out["region_max_eig"] is None or out["region_max_eig"] < 0))
+        return out
+
+
+#: Weight of the state-matrix entries against the input/output entries in the equilibration.
+_A_WEIGHT = 10.0
+
+
+def _common_scaling(parts, n):
+    """Common diagonal scalings of states, controls and measurements, and a time scale.
+
+    Curtis-Reid style equilibration (Curtis & Reid 1972): with ``x = T x_b``,
+    ``u = S_u u_b`` and ``y_b = S_y y``, the logarithms of the scalings minimise the sum of
+    squared log-magnitudes of the non-zero entries (off-diagonal state-matrix entries weighted
+    ``_A_WEIGHT`` times, so that coupled pairs such as an oscillator's position and velocity stay
+    balanced) of the vertex envelope
+    ``[[A, B1, B2], [C1, D11, D12], [C2, D21, 0]]`` -- a linear least-squares problem. The
+    exogenous ``w`` and performance ``z`` keep their units (the H-infinity norm depends on
+    them); ``u`` and ``y`` may be rescaled freely because the controller absorbs it. The time
+    scale ``w0`` is the geometric mean of the vertex pole moduli.
+
+    Returns
+    -------
+    d : ndarray of shape (n,)
+        ``T = diag(d)``.
+    su, sy : ndarray
+        Control and measurement scalings (``S_u``, ``S_y`` diagonals).
+    w0 : float
+        Time scale (rad/s).
+    """
+    ev = np.concatenate([np.abs(np.linalg.eigvals(q["A"])) for q in parts])
+    ev = ev[ev > 1e-9 * max(ev.max(initial=0.0), 1e-300)]
+    w0 = float(np.exp(np.mean(np.log(ev)))) if ev.size else 1.0
+    # equilibrate the time-scaled plant (A, B divided by w0)
+    A = np.mean([np.abs(q["A"]) for q in parts], axis=0) / w0
+    B1 = np.max([np.abs(q["B1"]) for q in parts], axis=0) / w0
+    C1 = np.max([np.abs(q["C1"]) for q in parts], axis=0)
+    B2, C2 = np.abs(parts[0]["B2"]) / w0, np.abs(parts[0]["C2"])
+    D12, D21 = np.abs(parts[0]["D12"]), np.abs(parts[0]["D21"])
+    nu, ny = B2.shape[1], C2.shape[0]
+    nv = n + nu + ny                     # unknowns: log d (n), log su (nu), log sy (ny)
+    rows, rhs = [], []
+
+    def add(coefs, val, wgt=1.0):
+        r = np.zeros(nv)
+        for k, c in coefs:
+            r[k] += wgt * c
+        rows.append(r)
+        rhs.append(-wgt * np.log(val))
+
+    for i in range(n):
+        for j in range(n):
+            if i != j and A[i, j] > 0:
+                # A_b = T^-1 A T, weighted: coupled pairs (oscillators) stay balanced
+                add([(j, 1), (i, -1)], A[i, j], _A_WEIGHT)
+        for j in range(B1.shape[1]):
+            if B1[i, j] > 0:
+                add([(i, -1)], B1[i, j])
+        for j in range(nu):
+            if B2[i, j] > 0:
+                add([(i, -1), (n + j, 1)], B2[i, j])      # T^-1 B2 S_u
+    for k in range(C1.shape[0]):
+        for i in range(n):
+            if C1[k, i] > 0:
+                add([(i, 1)], C1[k, i])
+        for j in range(nu):
+            if D12[k, j] > 0:
+                add([(n + j, 1)], D12[k, j])
+    for k in range(ny):
+        for i in range(n):
+            if C2[k, i] > 0:
+                add([(i, 1), (n + nu + k, 1)], C2[k, i])  # S_y C2 T
+        for j in range(D21.shape[1]):
+            if D21[k, j] > 0:
+                add([(n + nu + k, 1)], D21[k, j])
+    if rows:
+        M = np.vstack(rows + [1e-6 * np.eye(nv)])          # small ridge fixes free directions
+        x, *_ = np.linalg.lstsq(M, np.concatenate([rhs, np.zeros(nv)]), rcond=None)
+    else:
+        x = np.zeros(nv)
+    d, su, sy = np.exp(x[:n]), np.exp(x[n:n + nu]), np.exp(x[n + nu:])
+    return d, su, sy, w0
+
 
 def polytopic_output_feedback(vertices, nmeas: int, ncon: int, factor: float = 1.1,
-                              eps: float = 1e-7) -> PolytopicOFResult:
+                              eps: float = 1e-7, *, scale: bool = True,
+                              pole_bound: float | None = None, condition: float = 1e-2,
+                              gamma_max: float | None = None, x_bound: float = 1e4) -> PolytopicOFResult:
     """Polytopic LPV H-infinity output feedback by LMIs (Scherer-Gahinet-Chilali variables).
+
+    Conditioning (``scale=True``): the LMIs are solved for a rescaled plant with common
+    diagonal state, control and measurement scalings (log least-squares equilibration of the
+    vertex envelope, see ``_common_scaling``) and time measured in units of ``1/w0`` (``w0``
+    the geometric mean of the vertex pole moduli): a structural
+    plant with poles near 2000 rad/s and states in micrometres otherwise puts entries from
+    1e-6 to 1e7 in the LMIs and the interior-point solver returns inaccurate, ill-conditioned
+    ``X, Y``. Neither scaling changes the H-infinity norm or the controller's input/output
+    behaviour (the controller absorbs the control/measurement scaling); the controllers and the
+    certificate are mapped back. At the final level
+    ``gamma = factor * gamma_opt`` the solver keeps ``[[X, I], [I, Y]] >= condition I`` (in the
+    scaled problem) while minimising ``max(||X||, ||Y||)``: that keeps ``I - X Y`` well
+    invertible, which is what keeps the controller's own poles moderate.
 
     Parameters
     ----------
@@ -278,27 +456,60 @@ def polytopic_output_feedback(vertices, nmeas: int, ncon: int, factor: float = 1
         ``X, Y`` -- the exactly optimal LMI solution gives ill-conditioned controllers.
     eps : float
         Strictness margin.
+    scale : bool
+        Condition the problem as described above.
+    pole_bound : float, optional
+        Keep every closed-loop pole inside the disk ``|s| < pole_bound`` (rad/s) on the whole
+        polytope (LMI region, Chilali & Gahinet 1996); bounds the closed-loop bandwidth and
+        with it the controller's fast poles.
+    condition : float
+        Margin of ``[[X, I], [I, Y]]`` in the scaled final problem (-); relaxed to
+        ``condition / 100`` and then to ``eps`` when it cannot be met (the value used and the
+        condition number of ``I - X Y`` are reported in ``scaling``).
+    gamma_max : float, optional
+        Raise :class:`ConvergenceError` if the optimal level exceeds it.
+    x_bound : float
+        Bound on ``||X||`` and ``||Y||`` in the scaled problem while minimising gamma: the
+        infimum is usually approached only with unbounded ``X, Y`` (singular problems), where
+        interior-point solvers stall; ``gamma_opt`` is the best level with a bounded
+        certificate.
 
     Returns
     -------
     PolytopicOFResult
+        With the certificate ``X, Y`` (see :meth:`PolytopicOFResult.check_certificate`).
 
     Raises
     ------
     ParameterError
         Parameter-dependent B2/C2/D12/D21 or non-zero D22.
     ConvergenceError
-        Infeasible LMIs.
+        Infeasible LMIs (or a level above ``gamma_max``).
+
+    References
+    ----------
+    Chilali, M., Gahinet, P. (1996). H-infinity design with pole placement constraints: an LMI
+    approach. IEEE Trans. Autom. Control 41, 358-367.
     """
     import cvxpy as cp
+
+    import control
 
     P = [lti.as_ss(v, "vertex") for v in vertices]
     if len(P) < 1:
         raise ParameterError(message("'vertices'", "a non-empty list", vertices, "give the polytope."))
+    if not factor >= 1.0:
+        raise ParameterError(message("'factor'", "a number >= 1", factor, "use e.g. 1.1."))
+    if pole_bound is not None and not (np.isfinite(pole_bound) and pole_bound > 0):
+        raise ParameterError(message("'pole_bound'", "a number > 0 (rad/s) or None", pole_bound,
+                                     "give the closed-loop pole radius in rad/s."))
     n = P[0].nstates
     parts = []
     for Pi in P:
         A, B, C, D = (np.asarray(getattr(Pi, k), float) for k in "ABCD")
+        if A.shape != (n, n):
+            raise ParameterError(message("The vertex state dimension", f"{n} at every vertex", A.shape,
+                                         "use one state ordering for all vertices."))
         nz, nw = D.shape[0] - nmeas, D.shape[1] - ncon
         parts.append(dict(A=A, B1=B[:, :nw], B2=B[:, nw:], C1=C[:nz], C2=C[nz:], D11=D[:nz, :nw],
                           D12=D[:nz, nw:], D21=D[nz:, :nw], D22=D[nz:, nw:]))
@@ -311,19 +522,39 @@ def polytopic_output_feedback(vertices, nmeas: int, ncon: int, factor: float = 1
                                              "measurement so that the parameter enters A, B1, C1, D11 only."))
         if np.any(q["D22"]):
             raise ParameterError(message("D22", "zero", "non-zero", "loop-shift D22 out first."))
-    B2, C2, D12, D21 = p0["B2"], p0["C2"], p0["D12"], p0["D21"]
+    # -- conditioning: common diagonal state scaling and time scaling ------------------------
+    if scale:
+        d, su_v, sy_v, w0 = _common_scaling(parts, n)
+    else:
+        d, su_v, sy_v, w0 = np.ones(n), np.ones(ncon), np.ones(nmeas), 1.0
+    Ti, Tm = np.diag(1.0 / d), np.diag(d)
+    sparts = []
+    for q in parts:
+        r = dict(q)
+        r["A"] = Ti @ q["A"] @ Tm / w0
+        r["B1"], r["B2"] = Ti @ q["B1"] / w0, Ti @ q["B2"] / w0
+        r["C1"], r["C2"] = q["C1"] @ Tm, q["C2"] @ Tm
+        sparts.append(r)
+    # measurement and control scaling (free: the controller absorbs it, K = Su K' Sy)
+    su, sy = np.diag(su_v), np.diag(sy_v)
+    for r in sparts:
+        r["B2"], r["D12"] = r["B2"] @ su, r["D12"] @ su
+        r["C2"], r["D21"] = sy @ r["C2"], sy @ r["D21"]
+    rb = None if pole_bound is None else pole_bound / w0
+    B2, C2, D12, D21 = sparts[0]["B2"], sparts[0]["C2"], sparts[0]["D12"], sparts[0]["D21"]
     nw, nz = p0["B1"].shape[1], p0["C1"].shape[0]
     nu, ny = ncon, nmeas
     X = cp.Variable((n, n), symmetric=True)
     Y = cp.Variable((n, n), symmetric=True)
     hat = [(cp.Variable((n, n)), cp.Variable((n, ny)), cp.Variable((nu, n)), cp.Variable((nu, ny)))
-           for _ in parts]
+           for _ in sparts]
     g = cp.Variable(nonneg=True)
     In = np.eye(n)
 
     def lmis(gam, bound=None):
-        cons = [cp.bmat([[X, In], [In, Y]]) >> (1e-3 if bound is not None else eps) * np.eye(2 * n)]
-        for q, (Ah, Bh, Ch, Dh) in zip(parts, hat, strict=True):
+        Pxy = cp.bmat([[X, In], [In, Y]])
+        cons = [Pxy >> (condition if bound is not None else eps) * np.eye(2 * n)]
+        for q, (Ah, Bh, Ch, Dh) in zip(sparts, hat, strict=True):
             A, B1, C1, D11 = q["A"], q["B1"], q["C1"], q["D11"]
             L = cp.bmat([
                 [A @ X + X @ A.T + B2 @ Ch + (B2 @ Ch).T, Ah.T + A + B2 @ Dh @ C2,
@@ -335,40 +566,68 @@ def polytopic_output_feedback(vertices, nmeas: int, ncon: int, factor: float = 1
                 [C1 @ X + D12 @ Ch, C1 + D12 @ Dh @ C2, D11 + D12 @ Dh @ D21, -gam * np.eye(nz)],
             ])
             cons.append((L + L.T) / 2 << -eps * np.eye(2 * n + nw + nz))
+            if rb is not None:
+                Mh = cp.bmat([[A @ X + B2 @ Ch, A + B2 @ Dh @ C2], [Ah, Y @ A + Bh @ C2]])
+                R = cp.bmat([[-rb * Pxy, Mh], [Mh.T, -rb * Pxy]])
+                cons.append((R + R.T) / 2 << -eps * np.eye(4 * n))
         if bound is not None:
             cons += [X << bound * In, Y << bound * In]
         return cons
 
-    prob = cp.Problem(cp.Minimize(g), lmis(g))
-    try:
-        prob.solve(solver=cp.CLARABEL)
-    except cp.error.SolverError as exc:
-        raise ConvergenceError(message("The polytopic output-feedback LMIs", "solvable",
-                                       f"a solver failure ({exc})", "scale the plant.")) from exc
-    if prob.status != "optimal":
+    def solve(prob, strict=True):
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", UserWarning)   # "may be inaccurate": checked below
+                prob.solve(solver=cp.CLARABEL)
+        except cp.error.SolverError as exc:
+            if not strict:
+                return False
+            raise ConvergenceError(message("The polytopic output-feedback LMIs", "solvable",
+                                           f"a solver failure ({exc})", "scale the plant.")) from exc
+        return prob.status in ("optimal", "optimal_inaccurate")
+
+    prob = cp.Problem(cp.Minimize(g), lmis(g) + [X << x_bound * In, Y << x_bound * In])
+    solve(prob)
+    if prob.status not in ("optimal", "optimal_inaccurate") or g.value is None:
         raise ConvergenceError(message("The polytopic output-feedback LMIs", "feasible",
                                        f"status {prob.status!r}", "check stabilisability/detectability "
-                                       "at every vertex or shrink the parameter box."))
+                                       "at every vertex, relax the pole bound or shrink the parameter box."))
     gopt = float(g.value)
+    if gamma_max is not None and gopt > gamma_max:
+        raise ConvergenceError(message("The optimal polytopic H-infinity level", f"<= gamma_max = {gamma_max:g}",
+                                       f"{gopt:.4g}", "relax the performance weights, shrink the parameter "
+                                       "box or lower the design depth."))
     gam = factor * gopt
     t = cp.Variable(nonneg=True)
-    X_, Y_ = X, Y
-    prob2 = cp.Problem(cp.Minimize(t), lmis(gam, bound=t))
-    prob2.solve(solver=cp.CLARABEL)
-    if prob2.status != "optimal":
-        prob.solve(solver=cp.CLARABEL)
+    # conditioning stage at gamma = factor * gamma_opt; relax the margin if the solver stalls
+    ok2, cond_used = False, condition
+    for cond_used in (condition, condition * 1e-2, eps):
+        cons = lmis(gam, bound=t)
+        cons[0] = cp.bmat([[X, In], [In, Y]]) >> cond_used * np.eye(2 * n)
+        ok2 = solve(cp.Problem(cp.Minimize(t), cons), strict=False)
+        if ok2:
+            break
+    if not ok2:
+        solve(prob)
         gam = gopt
-    Xv, Yv = X_.value, Y_.value
+    Xv, Yv = X.value, Y.value
     Mm = In - Xv @ Yv                    # M N^T = I - X Y with N = I
     Ks = []
-    import control
-
-    for q, (Ah, Bh, Ch, Dh) in zip(parts, hat, strict=True):
+    for q, (Ah, Bh, Ch, Dh) in zip(sparts, hat, strict=True):
         Dk = Dh.value
         Ck = np.linalg.solve(Mm, (Ch.value - Dk @ C2 @ Xv).T).T        # (C^ - Dk C2 X) M^-T
         Bk = Bh.value - Yv @ B2 @ Dk
         Ak = (Ah.value - Bk @ C2 @ Xv - Yv @ B2 @ Ck @ Mm.T
               - Yv @ (q["A"] + B2 @ Dk @ C2) @ Xv)
         Ak = np.linalg.solve(Mm, Ak.T).T
-        Ks.append(control.ss(Ak, Bk, Ck, Dk))
-    return PolytopicOFResult(Ks, float(gam), gopt)
+        Ks.append(control.ss(w0 * Ak, w0 * Bk @ sy, su @ Ck, su @ Dk @ sy))   # real time and units
+    cond = float(np.linalg.eigvalsh(np.block([[Xv, In], [In, Yv]])).min())
+    if not ok2:
+        cond_used = 0.0
+    X0 = w0 * Tm @ Xv @ Tm                                          # unscaled certificate
+    Y0 = Ti @ Yv @ Ti / w0
+    return PolytopicOFResult(Ks, float(gam), gopt, X0, Y0, pole_bound,
+                             {"time_scale": w0, "state_scale": d.tolist(), "condition_margin": cond,
+                              "condition_imposed": cond_used, "io_scale": [su_v.tolist(), sy_v.tolist()],
+                              "cond_I_minus_XY": float(np.linalg.cond(Mm))},
+                             P, int(nmeas), int(ncon), Ti / w0)

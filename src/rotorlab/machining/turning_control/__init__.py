@@ -1,0 +1,17 @@
+"""Active chatter control in turning of a flexible stepped shaft (thesis chapter 7).
+
+Modules
+-------
+spec      TurningControlSpec: shaft + cutting case, actuator loop (eq 7.1-7.3, Table 7.1),
+          sensor, design weights and grids, lobes and simulation settings
+plant     frozen (pass, location) FE points, rank-one cutting force, generalised design plant
+          (eq 7.23 with the delayed chip as exogenous input), Pade error bound (eq 7.28),
+          affine LPV polytope in (pass, location) (eq 7.24-7.31)
+design    velocity feedback, nominal H-infinity (verified synthesis), polytopic LPV
+          H-infinity by LMIs (eq 7.29-7.34, Scherer-Gahinet-Chilali variables)
+verify    dense frozen-grid verification, closed-loop lobes of the delay system (exact
+          D-subdivision and spectral collocation), productivity maps
+actuator  force authority of the electromagnetic actuator, inverse force model accuracy
+simulate  turning passes with the shared cutting simulator (rotorlab.machining.cutting_sim)
+study     run_turning_study: the whole chapter-7 workflow as one API function
+"""

@@ -1,0 +1,239 @@
+"""Controllers of the chapter-7 chatter control: velocity feedback, nominal H-infinity, LPV.
+
+All three act on the same generalised plant (:func:`~rotorlab.machining.turning_control.
+plant.design_plant`): measured shaft deflection at the actuator -> force command; the
+controller is ``u = K y`` in positive interconnection (so velocity feedback has a negative
+gain). The design objective is the closed-loop map ``T`` from ``[h(t - T), noise]`` to
+``[h, rho u]``: ``||T_hh|| < 1`` is stability of the cut at the design depth for every
+spindle speed (see the plant module), the other channels bound noise amplification and force.
+
+* :func:`velocity_controller` -- ``u = -c s w_f/(s + w_f) y``, ``c`` the smallest gain with
+  ``||T_hh|| <= velocity_margin`` at the nominal point (bisection on the verified norm).
+* :func:`nominal_hinf` -- :func:`rotorlab.control.hinf.hinf_syn` (verified gamma bisection)
+  on the plant frozen at the nominal (pass, location).
+* :func:`lpv_hinf` -- :func:`rotorlab.control.lpv.polytopic_output_feedback` on the vertices of
+  the (pass, location) polytope, with a closed-loop pole bound; the certificate (X, Y) is
+  checked independently before the controller is returned.
+
+Each design is verified before it is returned: the closed loop must be stable and the
+recomputed norm must not exceed the design level; otherwise :class:`UnstableError` /
+:class:`ConvergenceError` is raised (an unstable design is never returned).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rotorlab.control import lti
+from rotorlab.core.errors import ConvergenceError, UnstableError, message
+from rotorlab.machining.turning_control.plant import (
+    LENGTH_SCALE,
+    FrozenPoint,
+    LPVPlant,
+    design_plant,
+    frozen_point,
+    to_si,
+)
+from rotorlab.machining.turning_control.spec import TurningControlSpec
+
+__all__ = ["TurningController", "velocity_controller", "nominal_hinf", "lpv_hinf", "design_all",
+           "closed_loop_norms"]
+
+
+@dataclass(eq=False)
+class TurningController:
+    """A (possibly scheduled) controller ``u = K(p) y``.
+
+    Attributes
+    ----------
+    name : str
+        "velocity", "nominal Hinf" or "LPV".
+    K : control.StateSpace or None
+        Fixed controller (None for the LPV one).
+    lpv : PolytopicOFResult or None
+        LPV design (vertex controllers, certificate).
+    plant : LPVPlant or None
+        The polytope, for the scheduling weights.
+    info : dict
+        Design figures (gain, gamma, certificate check, controller poles...).
+    """
+
+    name: str
+    K: object = None
+    lpv: object = None
+    plant: LPVPlant | None = None
+    info: dict = field(default_factory=dict)
+
+    @property
+    def scheduled(self) -> bool:
+        """True for the LPV controller."""
+        return self.lpv is not None
+
+    def at(self, pass_number: float, location: float):
+        """Controller at (pass, location) in design units (um -> N): fixed ``K``, or the
+        interpolated LPV controller with weights from the cubic fits of eq 7.25-7.27
+        (eq 7.33-7.34)."""
+        if self.lpv is None:
+            return self.K
+        p = self.plant.params_at(pass_number, location)
+        return self.lpv.controller(self.plant.weights(np.ravel(p)))
+
+    def at_si(self, pass_number: float, location: float):
+        """:meth:`at` in SI units (m -> N), for the stability engine and the simulator."""
+        return to_si(self.at(pass_number, location))
+
+    def weights(self, pass_number: float, location: float) -> np.ndarray:
+        """Vertex weights at (pass, location) (LPV only)."""
+        return self.plant.weights(np.ravel(self.plant.params_at(pass_number, location)))
+
+
+def _channel(cl, i_out, i_in):
+    import control
+
+    return control.ss(cl.A, cl.B[:, i_in:i_in + 1], cl.C[i_out:i_out + 1], cl.D[i_out:i_out + 1, i_in:i_in + 1])
+
+
+def closed_loop_norms(spec: TurningControlSpec, point: FrozenPoint, K, depth: float | None = None) -> dict:
+    """Stability and recomputed norms of the design loop at a frozen point.
+
+    Returns
+    -------
+    dict
+        ``stable`` (bool), ``T_hh`` (chip-thickness channel peak, -), ``gamma`` (full peak),
+        ``max_real_pole`` (1/s).
+    """
+    P = design_plant(spec, point, depth)
+    cl = lti.closed_loop(P, K, 1, 1)
+    stable = lti.is_stable(cl)
+    return {"stable": bool(stable), "T_hh": float(lti.peak_gain(_channel(cl, 0, 0)).peak),
+            "gamma": float(lti.peak_gain(cl).peak), "max_real_pole": float(lti.poles(cl).real.max())}
+
+
+def _velocity_K(c: float, wf: float):
+    """``-c s wf / (s + wf) = -c wf + c wf^2 / (s + wf)`` in design units (um -> N)."""
+    import control
+
+    S = LENGTH_SCALE
+    return control.ss([[-wf]], [[1.0 / S]], [[c * wf**2]], [[-c * wf / S]])
+
+
+def velocity_controller(spec: TurningControlSpec, gain: float | None = None) -> TurningController:
+    """Velocity feedback through a filtered differentiator (baseline).
+
+    Parameters
+    ----------
+    spec : TurningControlSpec
+    gain : float, optional
+        Damping gain ``c`` (N s/m); default: the smallest with ``||T_hh|| <= velocity_margin``
+        at the nominal point.
+
+    Returns
+    -------
+    TurningController
+
+    Raises
+    ------
+    ConvergenceError
+        No gain up to 1e6 N s/m reaches the margin.
+    UnstableError
+        The verified loop at the nominal point is unstable.
+    """
+    wf = 2 * np.pi * spec.design.velocity_filter_hz
+    pt = frozen_point(spec, spec.nominal_pass, spec.nominal_location)
+    target = spec.design.velocity_margin
+
+    def norm(c):
+        r = closed_loop_norms(spec, pt, _velocity_K(c, wf))
+        return r["T_hh"] if r["stable"] else np.inf
+
+    if gain is None:
+        lo, hi = 0.0, 10.0
+        while norm(hi) > target:
+            lo, hi = hi, 2 * hi
+            if hi > 1e6:
+                raise ConvergenceError(message("The velocity feedback gain", f"reaching ||T_hh|| <= {target:g}",
+                                               "no gain up to 1e6 N s/m", "lower the design depth or the margin."))
+        for _ in range(40):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (lo, mid) if norm(mid) <= target else (mid, hi)
+            if hi - lo < 1e-4 * hi:
+                break
+        gain = hi
+    K = _velocity_K(float(gain), wf)
+    chk = closed_loop_norms(spec, pt, K)
+    if not chk["stable"]:
+        raise UnstableError(message("The velocity feedback loop at the nominal point", "stable",
+                                    f"a pole with real part {chk['max_real_pole']:.3g} 1/s", "lower the gain."))
+    return TurningController("velocity", K=K, info={"gain_Ns_per_m": float(gain), "filter_hz": spec.design.velocity_filter_hz,
+                                                     "nominal": chk})
+
+
+def nominal_hinf(spec: TurningControlSpec) -> TurningController:
+    """Fixed H-infinity controller designed on the plant frozen at the nominal point.
+
+    Raises
+    ------
+    ConvergenceError
+        From the verified synthesis.
+    UnstableError
+        If the returned loop is not stable (never expected after hinf_syn's own check).
+    """
+    from rotorlab.control.hinf import hinf_syn
+
+    pt = frozen_point(spec, spec.nominal_pass, spec.nominal_location)
+    P = design_plant(spec, pt)
+    res = hinf_syn(P, 1, 1, gamma_factor=spec.design.hinf_factor, isolate=False)
+    K = res.controller
+    chk = closed_loop_norms(spec, pt, K)
+    if not chk["stable"] or chk["gamma"] > res.gamma * (1 + 1e-3):
+        raise UnstableError(message("The nominal H-infinity loop", f"stable with peak <= gamma = {res.gamma:.4g}",
+                                    chk, "check the plant weights."))
+    poles = lti.poles(K)
+    return TurningController("nominal Hinf", K=K, info={"gamma": res.gamma, "gamma_opt": res.gamma_opt,
+                                                         "nominal": chk, "n_states": int(K.nstates),
+                                                         "controller_pole_max_hz": float(np.abs(poles).max() / (2 * np.pi))
+                                                         if poles.size else 0.0})
+
+
+def lpv_hinf(spec: TurningControlSpec, plant: LPVPlant) -> TurningController:
+    """Polytopic LPV H-infinity controller scheduled on (pass, location) (eq 7.29-7.34).
+
+    Raises
+    ------
+    ConvergenceError
+        Infeasible LMIs (with the solver status) or a failed certificate check.
+    """
+    from rotorlab.control.lpv import polytopic_output_feedback
+
+    try:
+        res = polytopic_output_feedback(plant.vertices(), 1, 1, factor=spec.design.lpv_factor,
+                                        pole_bound=2 * np.pi * spec.design.pole_bound_hz)
+    except ConvergenceError as exc:
+        raise ConvergenceError(message("The polytopic LPV H-infinity LMIs for the turning plant",
+                                       f"feasible on the (pass, location) box {plant.names}",
+                                       str(exc), "lower design_depth, raise pole_bound_hz, or shrink "
+                                       "location_range.")) from None
+    cert = res.check_certificate()
+    if not cert["ok"]:
+        raise ConvergenceError(message("The LPV certificate (X, Y)", "valid on every vertex (independent check)",
+                                       cert, "raise lpv_factor or relax the pole bound."))
+    pt = frozen_point(spec, spec.nominal_pass, spec.nominal_location)
+    ctl = TurningController("LPV", lpv=res, plant=plant)
+    chk = closed_loop_norms(spec, pt, ctl.at(spec.nominal_pass, spec.nominal_location))
+    if not chk["stable"]:
+        raise UnstableError(message("The LPV loop at the nominal point", "stable", chk, "check the design."))
+    ctl.info = {"gamma": res.gamma, "gamma_opt": res.gamma_opt, "n_vertices": len(res.vertex_controllers),
+                "scheduling": list(plant.names), "certificate": cert, "scaling": res.scaling,
+                "pole_bound_hz": spec.design.pole_bound_hz,
+                "controller_pole_max_hz": res.controller_poles_max() / (2 * np.pi),
+                "affine_residual": plant.residual, "nominal": chk,
+                "X_cond": float(np.linalg.cond(res.X)), "Y_cond": float(np.linalg.cond(res.Y))}
+    return ctl
+
+
+def design_all(spec: TurningControlSpec, plant: LPVPlant) -> dict[str, TurningController]:
+    """The three controllers, each verified: ``{"velocity", "nominal Hinf", "LPV"}``."""
+    return {"velocity": velocity_controller(spec), "nominal Hinf": nominal_hinf(spec),
+            "LPV": lpv_hinf(spec, plant)}
