@@ -146,13 +146,23 @@ def test_bad_input_messages():
         dict(steps_per_rev=4), dict(steps_per_rev=20),  # 20 steps/rev: mode 310 Hz unresolved
         dict(controller=SampledController.static([[1.0]], 1e-4)),  # wrong controller size
         dict(controller=SampledController.static([[-1.0, 0.0]], 1.23e-4)),  # Ts not a multiple of dt
-        dict(x0=[0.0, 0.0]), dict(noise_std=-1.0),
+        dict(x0=[0.0, 0.0]), dict(noise_std=-1.0), dict(n_revs=0), dict(duration_s=1.0),
+        dict(record_every=0), dict(schedule_fn=lambda t: t), dict(divergence_limit=0.0),
     ]
     for kw in cases:
         args = dict(speed_rpm=600.0, depth_m=1e-3, steps_per_rev=200, controller=ctrl)
         args.update(kw)
         with pytest.raises(ParameterError, match="must be .*Got .*Fix:"):
-            simulate_cutting(plant, geom, args.pop("speed_rpm"), args.pop("depth_m"), 1e-4, n_revs=2, **args)
+            args.setdefault("n_revs", 2)
+            simulate_cutting(plant, geom, args.pop("speed_rpm"), args.pop("depth_m"), 1e-4, **args)
+    for bad in (lambda: SampledController.static([[1.0]], 0.0), lambda: SampledController.static([[1.0]], -1e-4),
+                lambda: ActuatorLoop(actuator_preset("table_7_1"), mode="magic"),
+                lambda: ActuatorLoop(actuator_preset("table_7_1"), mode="voltage"),  # no R, L
+                lambda: FractionalTerm(1.0, 2.5, 10), lambda: FractionalTerm(1.0, 0.5, 0),
+                lambda: ProcessGeometry([[1.0]], [[KF]], contact="flyover"),
+                lambda: CuttingPlant(np.zeros((2, 2)), np.zeros((2, 1)), None, np.zeros((1, 2)), s_grid=[0.0, 0.0])):
+        with pytest.raises(ParameterError, match="must be .*Got .*Fix:"):
+            bad()
     with pytest.raises(ParameterError, match="Fix:"):
         CuttingPlant(np.zeros((2, 3)), np.zeros((2, 1)), None, np.zeros((1, 2)))
     with pytest.raises(ParameterError, match="Fix:"):
@@ -402,3 +412,20 @@ def test_chatter_verdict_and_frequency():
     below = simulate_cutting(plant, geom, 600.0, 0.9 * bc, 1e-4, n_revs=300, steps_per_rev=300).summary()
     assert above["chatter"] and above["tool_left_cut"] and not below["chatter"]
     assert above["chatter_frequency_hz"] == pytest.approx(fc, rel=0.03)
+
+
+def test_result_save_load_and_plot(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from rotorlab.core.result import Result
+
+    s, plant, geom, ctrl = _closed_loop_case()
+    act = ActuatorLoop(actuator_preset("table_8_1"), mode="current")
+    r = simulate_cutting(plant, geom, 600.0, 1e-3, 1e-4, n_revs=5, steps_per_rev=200, controller=ctrl, actuator=act)
+    path = r.save(tmp_path / "run.nc")
+    back = Result.load(path)
+    assert type(back).__name__ == "CuttingSimResult"
+    np.testing.assert_array_equal(back.data["f_act_n"].values, r.data["f_act_n"].values)
+    assert back.summary() == r.summary()
+    assert r.plot() is not None

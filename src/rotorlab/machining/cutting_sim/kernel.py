@@ -43,7 +43,7 @@ def kernel():
 
 def run_chunk(ip, fp, Phi, q0, q1, Gu, Phi0, Gu0, Cd, Cy, Ca, sidx, swt, sval,
               chip, fdir, width, fe, Adc, Bdc, Cdc, Ddc, glw, noise,
-              x, xc, ring, glbuf, ust, istate, acc, rec, rev):  # pragma: no cover - numba
+              x, xc, ring, glbuf, ust, yh, istate, acc, rec, rev):  # pragma: no cover - numba
     """Advance ``ip[1]`` steps from global step ``ip[0]``; returns ``(code, steps_done)``."""
     k0, n_steps, N, m_ctrl, rec_every, se = ip[0], ip[1], ip[2], ip[3], ip[4], ip[5]
     periodic, fly, mode, inv_gap, stiff, ns = ip[6], ip[7], ip[8], ip[9], ip[10], ip[11]
@@ -70,7 +70,7 @@ def run_chunk(ip, fp, Phi, q0, q1, Gu, Phi0, Gu0, Cd, Cy, Ca, sidx, swt, sval,
     Cyw = np.empty((ny, n))
     Caw = np.empty((nu, n))
     d = np.empty(nd)
-    y = np.zeros(ny)
+    y = yh  # held sensor sample (persists across chunks)
     fa = np.zeros(nu)
     cur_i = np.zeros(nu)
     cur_v = np.zeros(nu)

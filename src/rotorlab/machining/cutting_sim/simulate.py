@@ -264,6 +264,7 @@ def simulate_cutting(plant: CuttingPlant, geometry: ProcessGeometry, speed_rpm: 
     ring = np.zeros(N)
     glbuf = np.zeros(2 * glw.size)
     ust = np.zeros((2, nu))
+    yh = np.zeros(ny)
     istate = np.zeros(1, np.int64)
     acc = np.zeros(len(K.ACC))
     ncol = 5 + nd + ny + 5 * nu + nf
@@ -296,7 +297,7 @@ def simulate_cutting(plant: CuttingPlant, geometry: ProcessGeometry, speed_rpm: 
                        0 if fr is None else fr.output_index, glw.size - 1], np.int64)
         code, done = kern(ip, fp, mats["Phi"], mats["q0"], mats["q1"], mats["Gu"], mats["Phi0"], mats["Gu0"],
                           p.Cd, p.Cy, p.Ca, sidx, swt, sval, tb["chip_dir"], tb["force_dir"], mats["width"],
-                          pr["fe"], Adc, Bdc, Cdc, Ddc, glw, noise, x, xc, ring, glbuf, ust, istate, acc,
+                          pr["fe"], Adc, Bdc, Cdc, Ddc, glw, noise, x, xc, ring, glbuf, ust, yh, istate, acc,
                           rec, rev)
         recs.append(rec)
         revs.append(rev)
