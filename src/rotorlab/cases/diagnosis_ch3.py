@@ -14,13 +14,17 @@ Runs, on the tuned chapter-3 DMSDM (crack in spring k7, Papadopoulos law, actuat
 
 from __future__ import annotations
 
+import logging
 import math
 from pathlib import Path
 
 import numpy as np
 
 from rotorlab.cases.base import CaseOutput, ValidationRow, thesis_value
+from rotorlab.core.progress import stage
 from rotorlab.report import Report
+
+_log = logging.getLogger("rotorlab.cases.diagnosis")
 
 
 def _roc(scores_h, scores_c):
@@ -227,8 +231,10 @@ def _detection_part(rows, report, outdir: Path, quick: bool, n_cal: int, n_test:
         tag = (f"{'switching' if sw else 'negative feedback'}, {'ball' if bb else 'linear'} "
                f"bearing, SNR {snr_rng[0]:g}-{snr_rng[1]:g} dB")
         main = sw and bb and snr_rng == snr
-        Xc, _ = make_runup_dataset(nc, (), sw, bb, 11, workers=2, snr_range_db=snr_rng)
-        Xt, yt = make_runup_dataset(nt, depths, sw, bb, 22, workers=2, snr_range_db=snr_rng)
+        with stage(f"diagnosis: {tag}: {nc} calibration + {nt * (1 + len(depths))} test "
+                   "run-ups", _log):
+            Xc, _ = make_runup_dataset(nc, (), sw, bb, 11, workers=2, snr_range_db=snr_rng)
+            Xt, yt = make_runup_dataset(nt, depths, sw, bb, 22, workers=2, snr_range_db=snr_rng)
         det = CrackDetector(false_alarm_rate=0.05).fit(Xc)
         det1 = CrackDetector(false_alarm_rate=0.01).fit(Xc)  # a stricter operating point
         if main and not quick:
@@ -532,12 +538,16 @@ def run(outdir: str | Path, *, quick: bool = False, n_cal: int | None = None,
     rows: list[ValidationRow] = []
     report = Report("Crack diagnosis of the chapter-3 rotor (sections 3.4-3.8, Appendix A)")
     report.section("Regions and controller")
-    reg = _regions_part(rows, report)
+    with stage("diagnosis: regions and controller", _log):
+        reg = _regions_part(rows, report)
     report.section("Run-up responses and spectrograms (Figures 3.10-3.16)")
-    figs = _figures_part(rows, report, outdir, quick)
-    det = _detection_part(rows, report, outdir, quick, n_cal, n_test)
+    with stage("diagnosis: run-up figures 3.10-3.16", _log):
+        figs = _figures_part(rows, report, outdir, quick)
+    with stage("diagnosis: detection rates", _log):
+        det = _detection_part(rows, report, outdir, quick, n_cal, n_test)
     report.section("Appendix A: auxiliary harmonic and multi-sine excitation")
-    app = _appendix_part(rows, report, outdir, quick)
+    with stage("diagnosis: Appendix A excitation tests", _log):
+        app = _appendix_part(rows, report, outdir, quick)
     report.section("Validation table")
     report.table([r.__dict__ for r in rows])
     return CaseOutput("diagnosis", rows, report, {"regions": reg, "figures": figs,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import time
 import traceback
 from pathlib import Path
@@ -17,11 +18,16 @@ from rotorlab.cli.common import (
     guarded,
     write_summary,
 )
+from rotorlab.core.interrupt import Interrupted
+from rotorlab.core.progress import logging_closed, setup_logging
+
+_log = logging.getLogger("rotorlab.reproduce")
 
 
 def register(app: typer.Typer) -> None:
     @app.command("reproduce")
     @guarded
+    @logging_closed
     def reproduce(
         only: list[str] = typer.Option(None, "--only", help="Chapter(s) to run, e.g. chapter3."),
         out: Path = typer.Option(Path("results"), "--out", help="Output directory."),
@@ -49,22 +55,28 @@ def register(app: typer.Typer) -> None:
         check_out_dir(out)
         check_out_file(validation_md, "--validation-md")
         out.mkdir(parents=True, exist_ok=True)
+        setup_logging(out / "reproduce.log")  # stage lines on stderr and in OUT/reproduce.log
         report = Report("rotorlab: thesis case studies")
         report.text("Each section runs one chapter's case studies on the bundled defaults and "
                     "compares the results with the figures the thesis reports.")
         summary: dict = {"chapters": {}, "failed": []}
         outputs = []
         for ch in chapters:
-            typer.echo(f"[reproduce] {ch} ...", err=True)
+            _log.info("[reproduce] %s ...", ch)
             t0 = time.perf_counter()
             try:
                 res = load_chapter(ch)(out / ch, quick=quick)
+            except KeyboardInterrupt:
+                done = ", ".join(c for c in chapters if c in summary["chapters"]) or "none"
+                raise Interrupted(f"chapters finished before {ch}: {done} (their figures are "
+                                  f"in {out}); report.html and summary.json are written at the "
+                                  "end, so they were not: run the command again.") from None
             except Exception as exc:  # report it, keep the other chapters
                 failure = _failure(ch, exc, out / ch)
                 summary["failed"].append(failure)
                 report.section(ch, f"FAILED ({failure['kind']}): {failure['error']}\n\n"
                                f"What to do: {failure['what_to_do']}")
-                typer.echo(f"[reproduce] {ch} failed: {failure['error']}", err=True)
+                _log.info("[reproduce] %s failed: %s", ch, failure["error"])
                 continue
             dt = time.perf_counter() - t0
             outputs.append(res)
@@ -72,7 +84,7 @@ def register(app: typer.Typer) -> None:
                                        "validation": res.rows_as_dicts()}
             if res.report is not None:
                 report.extend(res.report)
-            typer.echo(f"[reproduce] {ch} done in {dt:.1f} s", err=True)
+            _log.info("[reproduce] %s done in %.1f s", ch, dt)
         summary["n_chapters"], summary["n_failed"] = len(chapters), len(summary["failed"])
         write_summary(out / "summary.json", summary)
         path = report.write(out / "report.html")

@@ -39,6 +39,7 @@ def run_runup(config: Path, out: Path) -> dict:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from rotorlab.core.progress import bars_enabled
     from rotorlab.report import Report
     from rotorlab.rotor.runup.simulate import simulate_runup
 
@@ -46,7 +47,8 @@ def run_runup(config: Path, out: Path) -> dict:
     # check names before the (long) run
     for s in (runup.output_stations or []) + (sgram.stations or []):
         model.station(s)
-    res = simulate_runup(model, runup, bearing=bearing, crack=crack, controller=ctrl)
+    res = simulate_runup(model, runup, bearing=bearing, crack=crack, controller=ctrl,
+                         progress=bars_enabled())
     summ = res.summary()
     summ["config"] = str(config)
     out_st = list(res.data.station.values)

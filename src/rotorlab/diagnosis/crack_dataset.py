@@ -8,6 +8,7 @@ engine (batched, resumable), adds noise, filters, and returns the region-II feat
 
 from __future__ import annotations
 
+import logging
 import tempfile
 from dataclasses import asdict, dataclass
 
@@ -167,8 +168,11 @@ def features_of_cases(cases, *, store_dir=None, workers: int | None = None,
         tmp = tempfile.TemporaryDirectory(prefix="rotorlab_crack_")
         store_dir = tmp.name
     try:
-        res = run_sweep("rotorlab.diagnosis.crack_dataset:_sweep_entry", grid, store_dir,
-                        workers=workers, batch_size=batch_size, progress=False)
+        from rotorlab.core.progress import bars_enabled, stage
+
+        with stage(f"crack dataset: {len(cases)} run-ups", logging.getLogger(__name__)):
+            res = run_sweep("rotorlab.diagnosis.crack_dataset:_sweep_entry", grid, store_dir,
+                            workers=workers, batch_size=batch_size, progress=bars_enabled())
         res.raise_for_failures("The crack-detection run-up simulations",
                                "check the case parameters; the first error says which.")
         ds = res.data
