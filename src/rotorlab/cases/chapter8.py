@@ -64,7 +64,8 @@ def rows_from_summary(s: dict) -> list[ValidationRow]:
     rows.append(_row("Figure 8.11 (a)", "SB open-loop critical depth, no bore error (mm)", f"{t:g}",
                      f"{sb_min:.3f} (lobes 400-1200 rpm); exact envelope {1e3 * ol['sb_envelope_m']:.3f}; "
                      f"{1e3 * ol['sb_at_speed_m']:.3f} at {s['speed_rpm']:g} rpm", "15 %",
-                     _rel_status(sb_min, t, 0.15), "mu = 35 mm assumed; Kn = 1544e6 (chapter 8)"))
+                     _rel_status(sb_min, t, 0.15), "mu = 35 mm assumed; Kn = 1544e6 (chapter 8); with "
+                     f"Kn = 544e6 (chapter 7's reading) the envelope is {1e3 * ol.get('sb_envelope_kn544_m', float('nan')):.3f} mm"))
     be = ol["bore_error"]
     nom = np.asarray(be["no bore error"]["critical_depth_m"])
     ov = np.asarray(be["ovality 100/99.9 mm"]["critical_depth_m"])
@@ -104,6 +105,17 @@ def rows_from_summary(s: dict) -> list[ValidationRow]:
                          _rel_status(r[key]["peak_force_n"], _t(tk), 0.3),
                          "engagement transient at full depth; gains optimised for minimum peak force "
                          "subject to depth margin 1.05 and the settling bound (not given in the thesis)"))
+    so = s.get("designs_stability_only")
+    if so:
+        rows.append(_row("Section 8.5.4 (b)", "sensitivity: peak control forces with the stability constraint "
+                         "only (no settling bound), LSDP / PD / PD^lambda (N)",
+                         f"{_t('peak_force_loop_shaping_n'):g} / {_t('peak_force_pd_n'):g} / {_t('peak_force_fopd_n'):g}",
+                         f"{so['loop_shaping']['peak_force_n']:.0f} / {so['pd']['peak_force_n']:.0f} / "
+                         f"{so['fopd']['peak_force_n']:.0f} (PD kd {so['pd']['controller']['kd']:.3g}, PD^lambda lam "
+                         f"{so['fopd']['controller']['lam']:.2f})", "30 % each", "qualitative",
+                         "the thesis gives no settling requirement; without one the optimum sits on the "
+                         "stability margin and decays slowly (force after 0.25 s: "
+                         f"{100 * so['pd']['settle_ratio']:.0f} % of the peak for PD)"))
     pk = {k: r[k]["peak_force_n"] for k in ("loop_shaping", "pd", "fopd")}
     order_ok = pk["fopd"] < pk["pd"] < pk["loop_shaping"]
     rows.append(_row("Section 8.5.4 (b)", "ordering of the peak forces", "LSDP > PD > PD^lambda",
@@ -138,7 +150,7 @@ def rows_from_summary(s: dict) -> list[ValidationRow]:
     th = rb["thesis"]
     if th.get("peak_force_n") is not None:
         ours = (f"least stabilising kd {th['least_kd']['kd']:.3g} N s/m; with kd {th['controller']['kd']:.3g}: peak "
-                f"{th['peak_force_n']:.0f} N, remaining force after 1.5 s up to {th['late_peak_n']:.0f} N "
+                f"{th['peak_force_n']:.0f} N, remaining force after {th['late_from_s']:.2f} s up to {th['late_peak_n']:.0f} N "
                 f"(RMS {th['late_rms_n']:.0f} N)")
     else:
         ours = "not stabilised"
@@ -154,15 +166,58 @@ def rows_from_summary(s: dict) -> list[ValidationRow]:
         cons = f"stabilised with kd {co['controller']['kd']:.3g}: peak {co['peak_force_n']:.0f} N"
     else:
         cons = (f"not stabilised by PD up to kd = {co['least_kd']['kd_max']:.3g} N s/m (spectral radius "
-                f"{co['least_kd']['spectral_radius_at_kd_max']:.2f}) -- 1.6 mm is 6.8 x its open-loop depth")
+                f"{co['least_kd']['spectral_radius_at_kd_max']:.2f}) -- {1e3 * s['rb_depth_m']:.2f} mm is "
+                f"{s['rb_depth_m'] / ol['rb_consistent_form_m']:.1f} x its open-loop depth")
     sb_pk = r["pd"]["peak_force_n"]
+    sb0, dep = 1e3 * ol["sb_at_speed_m"], 1e3 * s["depth_m"]
+    rbd = 1e3 * s["rb_depth_m"]
     rows.append(_row("Sections 8.6.2, 8.7", "feasibility: active control suits SB, not RB",
                      "ACC suits SB, not RB (high harmonic forces for a minor gain in depth)",
-                     f"SB: 0.26 -> 0.6 mm (x2.3) with a {sb_pk:.0f} N PD; RB thesis form: 1.34 -> 1.6 mm (+20 %) "
-                     f"needs a {th.get('peak_force_n', float('nan')):.0f} N peak; RB consistent form: {cons}",
+                     f"SB: {sb0:.2f} -> {dep:.2f} mm (x{dep / sb0:.1f}) with a {sb_pk:.0f} N PD; RB thesis form: "
+                     f"{rb_th:.2f} -> {rbd:.2f} mm (+{100 * (rbd / rb_th - 1):.0f} %) needs a "
+                     f"{th.get('peak_force_n', float('nan')):.0f} N peak; RB consistent form: {cons}",
                      "qualitative", "agrees",
                      "the conclusion holds under both chip forms; its premise (RB much deeper open loop) "
                      "needs the thesis form"))
+    return rows
+
+
+def model_rows(quick: bool) -> list[ValidationRow]:
+    """Bar modes (sec. 8.4), measured-mode input set (Table 8.2), Figure 8.10 (PS vs SD)."""
+    from rotorlab.machining import build_model
+    from rotorlab.machining.boring import bar_modes
+    from rotorlab.machining.lobes import absolute_critical_depth, frequency_domain_lobes
+    from rotorlab.machining.spec import BoringSpec
+    from rotorlab.stability.lobes import lobes
+
+    rows = []
+    m = bar_modes(BoringSpec(n_elements=40), 4)
+    for i, (f, ft) in enumerate(zip(m["frequencies_hz"], _t("bar_frequencies_hz"), strict=True)):
+        rows.append(_row("Section 8.4", f"boring bar natural frequency {i + 1} (Hz)", f"{ft:g}", f"{f:.2f}", "1 %",
+                         _rel_status(f, ft, 0.01), "Euler-Bernoulli cantilever FE (40 elements); the thesis's "
+                         "FE mesh is coarser, which shows in mode 4."))
+    for key, val, label in zip(("psi1", "psi2", "psi3"), _t("bar_mode_shapes"),
+                               ("tip deflection", "tip slope", "deflection 60 mm from the clamp"), strict=True):
+        rows.append(_row("Section 8.4", f"mass-normalised mode 1 shape, {label} (kg^-1/2)", f"{val:g}",
+                         f"{m[key]:.5g}", "1 %", _rel_status(m[key], val, 0.01), "same beam model"))
+    meas = BoringSpec(frequency_hz=147.1, mode_shapes=(0.502, 1.20, 9.3e-3))
+    b_fe = absolute_critical_depth(build_model(BoringSpec()))["depth_m"]
+    b_me = absolute_critical_depth(build_model(meas))["depth_m"]
+    rows.append(_row("Table 8.2", "SB open-loop envelope with the measured modes vs the FE modes (mm)",
+                     "measured: 147.1 Hz, psi1 0.502, psi2 1.20, psi3 9.3e-3 (input set)",
+                     f"{1e3 * b_me:.3f} (measured) vs {1e3 * b_fe:.3f} (FE)", "input set", "qualitative",
+                     "the larger measured psi1 makes the bar more compliant at the tip"))
+    sb = BoringSpec()
+    low = np.linspace(400, 500, 2 if quick else 5)
+    ex = frequency_domain_lobes(build_model(sb), low, 0.005)["min_depth_m"]
+    ps = lobes(build_model(sb), low, 0.005, method="spectral", n_scan=16).data["min_depth_m"].values
+    sd = lobes(build_model(sb), low, 0.005, method="sd1", order=40, n_scan=16).data["min_depth_m"].values
+    e_ps, e_sd = float(np.nanmax(np.abs(ps - ex) / ex)), float(np.nanmax(np.abs(sd - ex) / ex))
+    rows.append(_row("Figure 8.10", "SB lobes 400-500 rpm: max relative error vs exact",
+                     "pseudo-spectral more accurate than semi-discretization at low speed",
+                     f"spectral {e_ps:.1e}, semi-discretization (1st order, m = 40) {e_sd:.1e}", "qualitative",
+                     "agrees" if e_ps < e_sd else "differs",
+                     "the exact reference is the frequency-domain (Tlusty-Tobias) boundary"))
     return rows
 
 
@@ -206,7 +261,7 @@ def run(outdir: str | Path, *, quick: bool = False) -> CaseOutput:
     with single_threaded():
         study = run_boring_study(load_spec(), quick=quick)
     s = study.summary
-    rows = rows_from_summary(s)
+    rows = model_rows(quick) + rows_from_summary(s)
     rep = Report("Chapter 8: active chatter control of boring bars (SB and RB)")
     rep.section("chapter 8", "Exact additive bore error; RB under the thesis and the consistent chip forms; "
                 "loop shaping, PD and PD^lambda designed by optimisation and verified on the exact delay "

@@ -1,4 +1,4 @@
-"""Thesis machining case studies (chapters 7-9): lobes of turning, boring and milling.
+"""Thesis machining case studies (chapters 7 and 9): lobes of turning and milling.
 
 ``run(outdir, quick=False)`` computes each case on the bundled defaults and returns a
 :class:`~rotorlab.cases.base.CaseOutput`: validation rows (thesis value as text, ours, the
@@ -8,11 +8,8 @@ computed from them.
 
 Cases
 -----
-* boring bar modes (section 8.4) — cantilever FE versus the thesis's FE values;
 * Figure 7.5 / 7.7 — turning: critical depth and stiffness versus tool location, lobes;
-* Figure 8.10 — SB boring: pseudo-spectral versus semi-discretization at low speed;
-* Figure 8.11 — SB boring with ovality / eccentricity; critical depth without ovality;
-* Figure 8.14 — RB boring at 600 rpm; closed loop with a PD controller (eq 8.30);
+* chapter 8 (boring) moved to :mod:`rotorlab.cases.chapter8` (with the active-control study);
 * Figures 9.4 and 9.7 — milling lobes (2900-3800 rpm; 1500-2800 rpm, stable zones at 4 mm).
 """
 
@@ -25,11 +22,8 @@ import numpy as np
 
 from rotorlab.cases.base import CaseOutput, ValidationRow
 from rotorlab.machining import build_model
-from rotorlab.machining.boring import bar_modes
 from rotorlab.machining.lobes import absolute_critical_depth, frequency_domain_lobes
 from rotorlab.machining.spec import (
-    BoringSpec,
-    ControllerSpec,
     CuttingCoefficients,
     MillingSpec,
     TurningSpec,
@@ -67,107 +61,6 @@ def _engine_lobes(model, speeds, depth_max, method="spectral", order=None, n_sca
     from rotorlab.stability.lobes import lobes
 
     return lobes(model, np.asarray(speeds, float), depth_max, method=method, order=order, n_scan=n_scan)
-
-
-# -- boring ------------------------------------------------------------------------------------
-def _boring_modes(rows, rep):
-    m = bar_modes(BoringSpec(n_elements=40), 4)
-    thesis_f = [141.15, 884.5, 2477.3, 4858.0]
-    for i, (f, ft) in enumerate(zip(m["frequencies_hz"], thesis_f, strict=True)):
-        rows.append(ValidationRow("Section 8.4", f"boring bar natural frequency {i + 1} (Hz)",
-                                  f"{ft:g}", f"{f:.2f}", "1 %", _status(f, ft, 0.01),
-                                  "Euler-Bernoulli cantilever FE (40 elements); the thesis's FE mesh "
-                                  "is coarser, which shows in mode 4."))
-    for key, val, label in (("psi1", 0.4712, "tip deflection"), ("psi2", 1.08, "tip slope"),
-                            ("psi3", 7.9048e-3, "deflection 60 mm from the clamp")):
-        rows.append(ValidationRow("Section 8.4", f"mass-normalised mode 1 shape, {label} (kg^-1/2)",
-                                  f"{val:g}", f"{m[key]:.5g}", "1 %", _status(m[key], val, 0.01),
-                                  "same beam model"))
-    rep.text(f"Boring bar (0.6 m, D 70 mm): frequencies {np.round(m['frequencies_hz'], 2).tolist()} Hz; "
-             f"psi1 {m['psi1']:.4f}, psi2 {m['psi2']:.4f}, psi3 {m['psi3']:.5f} kg^-1/2.")
-
-
-def _boring_cases(rows, rep, quick, out):
-    import matplotlib.pyplot as plt
-
-    sb = BoringSpec()
-    # Figure 8.11: SB critical depth without ovality -- exact envelope and lobes.
-    b_abs = absolute_critical_depth(build_model(sb))["depth_m"]
-    speeds = np.linspace(400, 1200, 161 if quick else 801)
-    fd = frequency_domain_lobes(build_model(sb), speeds, 0.005)["min_depth_m"]
-    rows.append(ValidationRow("Figure 8.11 (a)", "SB open-loop critical depth, no ovality (mm)", "0.28",
-                              f"{1e3 * np.nanmin(fd):.3f} (lobe minimum 400-1200 rpm; exact envelope "
-                              f"{1e3 * b_abs:.3f})", "15 %", _status(1e3 * np.nanmin(fd), 0.28, 0.15),
-                              "Kn = 1544e6 (chapter 8); mu = 35 mm assumed (not given). With Kn = 544e6 "
-                              f"the envelope is {1e3 * _sb_envelope(544e6):.3f} mm."))
-    # Figure 8.10: PS versus SD at low speed (exact reference = frequency-domain lobes).
-    low = np.linspace(400, 500, 2 if quick else 5)
-    ex = frequency_domain_lobes(build_model(sb), low, 0.005)["min_depth_m"]
-    ps = _engine_lobes(build_model(sb), low, 0.005, "spectral").data["min_depth_m"].values
-    sd = _engine_lobes(build_model(sb), low, 0.005, "sd1", 40).data["min_depth_m"].values
-    e_ps = float(np.nanmax(np.abs(ps - ex) / ex))
-    e_sd = float(np.nanmax(np.abs(sd - ex) / ex))
-    rows.append(ValidationRow("Figure 8.10", "SB lobes 400-500 rpm: max relative error vs exact",
-                              "pseudo-spectral more accurate than semi-discretization at low speed",
-                              f"spectral {e_ps:.1e}, semi-discretization (1st order, m = 40) {e_sd:.1e}",
-                              "qualitative", "agrees" if e_ps < e_sd else "differs",
-                              "the exact reference is the frequency-domain (Tlusty-Tobias) boundary"))
-    # Figure 8.11 (b, d): ovality; eccentricity.
-    sp2 = np.linspace(400, 1200, 5 if quick else 17)
-    ov = _engine_lobes(build_model(sb.replace(ovality={})), sp2, 0.005).data["min_depth_m"].values
-    ec = _engine_lobes(build_model(sb.replace(eccentricity={})), sp2, 0.005).data["min_depth_m"].values
-    nominal = np.interp(sp2, speeds, fd)
-    rows.append(ValidationRow("Figure 8.11 (b, d)", "SB with ovality 100/99.9 mm: min critical (minimum) depth (mm)",
-                              "lobes change; larger stable regions as speed increases",
-                              f"{1e3 * np.nanmin(ov):.3f} with ovality vs {1e3 * np.nanmin(nominal):.3f} without; "
-                              f"ratio at {sp2[0]:g} / {sp2[-1]:g} rpm: {ov[0] / nominal[0]:.2f} / {ov[-1] / nominal[-1]:.2f}",
-                              "qualitative", "qualitative",
-                              "width b(t) = w (1 + (R_max - R)/0.2 mm): the bore error is scaled with the "
-                              "depth (engine form A0 - w B H C); exact at w = 0.2 mm."))
-    rows.append(ValidationRow("Section 8.5.4 (a)", "SB with eccentricity 0.05 mm vs ovality: max relative difference",
-                              "about the same as ovality (very minute differences)",
-                              f"{float(np.nanmax(np.abs(ec - ov) / ov)):.2%}", "qualitative", "qualitative",
-                              "both give b between 0.2 and 0.3 mm; ovality repeats twice per revolution. "
-                              "In our model the bore error acts almost like its mean width (factor 1/1.25 at "
-                              "every speed), so we do not see the speed trend the thesis describes."))
-    # Figure 8.14: RB at 600 rpm.
-    rb = _engine_lobes(build_model(sb.replace(rotating=True)), [600.0], 0.01).data["min_depth_m"].values[0]
-    rows.append(ValidationRow("Figure 8.14", "RB open-loop critical depth at 600 rpm (mm)", "1.4",
-                              f"{1e3 * rb:.3f}", "15 %", _status(1e3 * rb, 1.4, 0.15),
-                              "thesis chip model (fixed x in the chip, forces rotate, eq 8.17-8.18)"))
-    sb600 = float(np.interp(600.0, speeds, fd))
-    rows.append(ValidationRow("Section 8.6.2", "RB / SB critical depth at 600 rpm (increase, %)", "418",
-                              f"{100 * (rb / sb600 - 1):.0f}", "25 % of the value",
-                              _status(100 * (rb / sb600 - 1), 418.0, 0.25), "ratio of the two rows above"))
-    rbc = _engine_lobes(build_model(sb.replace(rotating=True, rb_frame="rotating")), [600.0], 0.01
-                        ).data["min_depth_m"].values[0]
-    rep.text(f"RB with the displacement also projected on the rotating tool frame: {1e3 * rbc:.3f} mm at 600 rpm.")
-    # Closed loop (eq 8.30): derivative gain needed for 0.6 mm (exact envelope, constant model).
-    kds = [0.0, 5e3, 1e4, 2e4, 4e4]
-    env = [absolute_critical_depth(build_model(sb.replace(controller=ControllerSpec(kind="pd", kd=k))))["depth_m"]
-           for k in kds]
-    need = float(np.interp(6e-4, env, kds)) if env[-1] > 6e-4 else float("nan")
-    rows.append(ValidationRow("Section 8.5.4 (b)", "SB closed loop: critical depth with PD (eq 8.30)",
-                              "0.2 mm open loop -> 0.6 mm with control (gains not given)",
-                              "; ".join(f"kd {k:g} N s/m: {1e3 * e:.3f} mm" for k, e in zip(kds, env, strict=True))
-                              + f"; 0.6 mm needs kd ~ {need:.0f} N s/m", "qualitative", "qualitative",
-                              "velocity feedback of the tip, force at the actuator 60 mm from the clamp "
-                              "(psi1 psi3 = 3.7e-3 1/kg: small authority); gains assumed"))
-    fig, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(speeds, 1e3 * fd, lw=1, label="SB, exact (frequency domain)")
-    ax.plot(sp2, 1e3 * ov, "o-", ms=3, label="SB with ovality (spectral)")
-    ax.plot(sp2, 1e3 * ec, "x--", ms=3, label="SB with eccentricity (spectral)")
-    ax.plot([600.0], [1e3 * rb], "s", label="RB at 600 rpm (spectral)")
-    ax.set_xlabel("spindle speed (rpm)")
-    ax.set_ylabel("critical depth (mm)")
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3)
-    rep.figure(fig, "Boring: SB lobes without/with bore errors (Figure 8.11), RB at 600 rpm (Figure 8.14).",
-               save_to=out / "boring_lobes.png")
-
-
-def _sb_envelope(kn: float) -> float:
-    return absolute_critical_depth(build_model(BoringSpec(coefficients=CuttingCoefficients(kn=kn))))["depth_m"]
 
 
 # -- turning -----------------------------------------------------------------------------------
@@ -288,8 +181,7 @@ def run(outdir: str | Path, *, quick: bool = False) -> CaseOutput:
     Parameters
     ----------
     outdir : str or Path
-        Directory for the figures (``turning_lobes.png``, ``boring_lobes.png``,
-        ``milling_lobes.png``; created).
+        Directory for the figures (``turning_lobes.png``, ``milling_lobes.png``; created).
     quick : bool
         Coarser grids (smoke tests; about a minute).
 
@@ -300,11 +192,9 @@ def run(outdir: str | Path, *, quick: bool = False) -> CaseOutput:
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     rows: list[ValidationRow] = []
-    rep = Report("Machining: turning, boring and milling stability (thesis chapters 7-9)")
+    rep = Report("Machining: turning and milling stability (thesis chapters 7 and 9; boring: chapter8)")
     timings = {}
-    for name, fn in (("boring modes", lambda: _boring_modes(rows, rep)),
-                     ("turning", lambda: _turning_cases(rows, rep, quick, out)),
-                     ("boring", lambda: _boring_cases(rows, rep, quick, out)),
+    for name, fn in (("turning", lambda: _turning_cases(rows, rep, quick, out)),
                      ("milling", lambda: _milling_cases(rows, rep, quick, out))):
         rep.section(name)
         t0 = time.perf_counter()

@@ -68,7 +68,7 @@ class LoopShapingSpec(Spec):
 
     pade_order: Annotated[int, Field(ge=1, le=10)] = 5
     factor: Annotated[float, Field(gt=1.0, le=5.0)] = 1.1
-    weight_gains: list[float] = [0.3, 1.0, 3.0, 10.0]
+    weight_gains: list[float] = [0.75, 1.0, 1.25, 1.5, 2.0, 3.0]
 
 
 class PDDesignSpec(Spec):

@@ -184,9 +184,12 @@ def run_boring_study(spec: BoringControlSpec, quick: bool = False) -> BoringStud
     timings = {}
     t0 = time.perf_counter()
     if quick:
+        w = [g for g in spec.loop_shaping.weight_gains if g in (1.0, 1.5, 3.0)] or spec.loop_shaping.weight_gains
         spec = spec.replace(max_evaluations=min(spec.max_evaluations, 25), duration_s=min(spec.duration_s, 1.0),
-                            pd=spec.pd.replace(n_grid=min(spec.pd.n_grid, 9)))
+                            pd=spec.pd.replace(n_grid=min(spec.pd.n_grid, 9)),
+                            loop_shaping=spec.loop_shaping.replace(weight_gains=w))
     summary: dict = {"speed_rpm": spec.speed_rpm, "depth_m": spec.depth, "feed_m_per_rev": spec.feed,
+                     "duration_s": spec.duration_s, "rb_depth_m": spec.rb.depth, "rb_feed_m_per_rev": spec.rb.feed,
                      "actuator": spec.actuator, "actuator_mode": spec.actuator_mode,
                      "filter_hz": [spec.filter.low_hz, spec.filter.high_hz]}
     results: dict[str, Result] = {}
@@ -208,6 +211,8 @@ def run_boring_study(spec: BoringControlSpec, quick: bool = False) -> BoringStud
     d = lob.data["critical_depth_m"]
     summary["open_loop"] = {
         "sb_envelope_m": absolute_critical_depth(boring_model(ev.proc))["depth_m"],
+        "sb_envelope_kn544_m": absolute_critical_depth(boring_model(ev.proc.replace(
+            coefficients=ev.proc.coefficients.replace(kn=544e6))))["depth_m"],
         "sb_at_speed_m": ol["critical_depth_m"], "sb_lobes_min_m": float(np.nanmin(d.values[0])),
         "sb_at_rb_speed_m": sb_at_rb,
         "rb_thesis_form_m": float(rb_th), "rb_consistent_form_m": float(rb_cons),
@@ -226,6 +231,23 @@ def run_boring_study(spec: BoringControlSpec, quick: bool = False) -> BoringStud
         designs[name] = {"controller": c.summary(), **{k: v for k, v in rec.items() if k != "map"}}
         timings[f"design_{name}"] = time.perf_counter() - t1
     summary["designs"] = designs
+    # sensitivity: the same optimisation with the stability constraint only (no settling bound)
+    t1 = time.perf_counter()
+    loose = spec.replace(settle_fraction=0.999)
+    ev2 = Evaluator(loose, ev.plant)
+    pd2, r_pd2 = design_pd(loose, ev2)
+    fo2, r_fo2 = design_fopd(loose, pd2.kp, ev2)
+    ls_ok = [c for c in designs["loop_shaping"]["candidates"] if c.get("stable") and not c.get("diverged", True)
+             and c.get("depth_margin", 0) >= spec.depth_margin]
+    ls2 = min(ls_ok, key=lambda c: c["peak_force_n"])
+    summary["designs_stability_only"] = {
+        "loop_shaping": {"weight_gain": ls2["weight_gain"], "peak_force_n": ls2["peak_force_n"],
+                         "depth_margin": ls2["depth_margin"], "settle_ratio": ls2["settle_ratio"]},
+        "pd": {"controller": pd2.summary(), "peak_force_n": r_pd2["peak_force_n"],
+               "depth_margin": r_pd2["depth_margin"], "settle_ratio": r_pd2["settle_ratio"]},
+        "fopd": {"controller": fo2.summary(), "peak_force_n": r_fo2["peak_force_n"],
+                 "depth_margin": r_fo2["depth_margin"], "settle_ratio": r_fo2["settle_ratio"]}}
+    timings["designs_stability_only"] = time.perf_counter() - t1
     # lambda = 0.2 with the least stabilising kd (x 1.2) at the PD's kp
     lam_lo = spec.fopd.fluctuation_lam
     kp = ctrls["pd"].kp
@@ -279,7 +301,7 @@ def run_boring_study(spec: BoringControlSpec, quick: bool = False) -> BoringStud
             _, f, c, r, m = min(scan, key=lambda z: z[0])
             rb_sims[f"RB {form} form, PD"] = r
             entry.update({"controller": c.summary(), "kd_over_least": f, **m,
-                          **_fluctuation(r, 0.75 * spec.duration_s),
+                          **_fluctuation(r, 0.75 * spec.duration_s), "late_from_s": 0.75 * spec.duration_s,
                           "scan": [{"kd": z[2].kd, "peak_force_n": z[0]} for z in scan]})
         rb[form] = entry
         timings[f"rb_{form}"] = time.perf_counter() - t1
