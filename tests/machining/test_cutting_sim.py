@@ -429,3 +429,17 @@ def test_result_save_load_and_plot(tmp_path):
     np.testing.assert_array_equal(back.data["f_act_n"].values, r.data["f_act_n"].values)
     assert back.summary() == r.summary()
     assert r.plot() is not None
+
+
+def test_long_run_keeps_bounded_records_and_per_revolution_statistics():
+    # 3000 revolutions: the default decimation keeps at most ~200 000 records; every revolution
+    # has its statistics; the progress callback sees the run to the end
+    st = single_mode(zeta=0.05)
+    seen = []
+    r = simulate_cutting(CuttingPlant.from_structure(st), ProcessGeometry([[1.0]], [[KF]]), 600.0, 1e-4, 1e-4,
+                         n_revs=3000, steps_per_rev=100, progress=seen.append)
+    assert r.data.sizes["time_s"] <= 200_000 and r.data.sizes["rev"] == 3000
+    assert seen[-1] == pytest.approx(1.0)
+    # static deflection on every revolution after the entry transient (DC gain Kf b feed / k)
+    k = (2 * np.pi * 150.0) ** 2 * 20.0
+    np.testing.assert_allclose(r.data["rev_p_start"].values[100:], KF * 1e-4 * 1e-4 / k, rtol=1e-6)

@@ -295,10 +295,12 @@ def simulate_cutting(plant: CuttingPlant, geometry: ProcessGeometry, speed_rpm: 
                        a["mode"], a["inv_gap"], a["stiff"], p.n_s, first_sample, first_sched, k0 // N,
                        int(c is not None), int(fr is not None), 0 if fr is None else fr.input_index,
                        0 if fr is None else fr.output_index, glw.size - 1], np.int64)
-        code, done = kern(ip, fp, mats["Phi"], mats["q0"], mats["q1"], mats["Gu"], mats["Phi0"], mats["Gu0"],
-                          p.Cd, p.Cy, p.Ca, sidx, swt, sval, tb["chip_dir"], tb["force_dir"], mats["width"],
-                          pr["fe"], Adc, Bdc, Cdc, Ddc, glw, noise, x, xc, ring, glbuf, ust, yh, istate, acc,
-                          rec, rev)
+        args = (ip, fp, mats["Phi"], mats["q0"], mats["q1"], mats["Gu"], mats["Phi0"], mats["Gu0"],
+                p.Cd, p.Cy, p.Ca, sidx, swt, sval, tb["chip_dir"], tb["force_dir"], mats["width"],
+                pr["fe"], Adc, Bdc, Cdc, Ddc, glw, noise, x, xc, ring, glbuf, ust, yh, istate, acc, rec, rev)
+        # one array layout (C-contiguous, writeable) -> one compiled signature, cached on disk
+        code, done = kern(*(v if (v.flags.c_contiguous and v.flags.writeable) else np.require(
+            v, v.dtype, ["C", "W", "A"]) for v in args))
         recs.append(rec)
         revs.append(rev)
         if progress:
