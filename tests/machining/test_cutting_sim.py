@@ -124,8 +124,12 @@ def test_compiled_kernel_equals_plain_python_loop_all_features(mode):
                            width_scale=1 + 0.1 * np.sin(th), width_offset=2e-5 * np.cos(2 * th),
                            feed_dir=0.9 + 0.05 * np.cos(th), contact="linear")
     Ts = 2 * 60.0 / 600.0 / 200
-    ctrl = SampledController([[0.9, 0.05], [0.0, 0.7]], [[1e3, 0.0], [0.0, 1.0]], [[-10.0, -5.0]],
-                             [[-3e4, -20.0]], Ts, fractional=FractionalTerm(-50.0, 0.5, 25, 1, 0))
+    fr = FractionalTerm(-50.0, 0.5, 25, 1, 0)
+    ctrl = SampledController.stack([
+        SampledController([[0.9, 0.05], [0.0, 0.7]], [[1e3, 0.0], [0.0, 1.0]], [[-10.0, -5.0]], [[-3e4, -20.0]],
+                          Ts, fractional=fr),
+        SampledController([[0.8, 0.1], [-0.1, 0.6]], [[2e3, 0.0], [0.0, 0.5]], [[-5.0, -8.0]], [[-1e4, -40.0]],
+                          Ts, fractional=fr)], [0.3, 0.9])  # LPV controller on its own grid
     spec = actuator_preset("table_7_1")
     act = ActuatorLoop(spec, mode=mode, inverse="gap", force_limit=10.0, current_limit=0.5,
                        plant_has_negative_stiffness=True)
@@ -137,6 +141,24 @@ def test_compiled_kernel_equals_plain_python_loop_all_features(mode):
         a, b = r.data[name].values, ref[name].reshape(r.data[name].shape)
         assert np.abs(a - b).max() <= 1e-12 * max(np.abs(b).max(), 1e-300) + 1e-300, name
     assert r.summary()["saturation_fraction"] > 0.0
+
+
+def test_scheduled_controller_at_a_vertex_equals_the_vertex_controller():
+    # LPV controller: with s(t) held at a grid value the run equals the LTI vertex controller; at the
+    # mid-point it equals the controller with the averaged matrices (linear interpolation)
+    s, plant, geom, _ = _closed_loop_case()
+    Ts = 60.0 / 600.0 / 200
+    v = [SampledController([[0.9]], [[1e3, 0.0]], [[-10.0]], [[-3e4, -20.0]], Ts),
+         SampledController([[0.5]], [[3e3, 1.0]], [[-2.0]], [[-1e4, -60.0]], Ts)]
+    lpv = SampledController.stack(v, [0.0, 1.0])
+    kw = dict(n_revs=3, steps_per_rev=200, record_every=1, x0=[1e-5, 0, 0, 0])
+    for s_val, lti in ((1.0, v[1]), (0.5, SampledController(*(0.5 * (getattr(v[0], k) + getattr(v[1], k))
+                                                                for k in ("Ad", "Bd", "Cd", "Dd")), Ts))):
+        a = simulate_cutting(plant, geom, 600.0, 1e-3, 1e-4, controller=lpv, schedule_fn=lambda t, s=s_val: 0 * t + s,
+                             **kw)
+        b = simulate_cutting(plant, geom, 600.0, 1e-3, 1e-4, controller=lti, **kw)
+        np.testing.assert_allclose(a.data["u_cmd_n"].values, b.data["u_cmd_n"].values, rtol=1e-12,
+                                   atol=1e-12 * np.abs(b.data["u_cmd_n"].values).max())
 
 
 def test_bad_input_messages():

@@ -42,8 +42,10 @@ API (exact signatures)::
     ProcessGeometry.from_model(model, speed_rpm, n_theta=1, feed_axis=0, contact="linear",
                                depth_offset=True)
     FractionalTerm(gain, lam, memory, input_index=0, output_index=0)
-    SampledController(Ad, Bd, Cd, Dd, Ts, fractional=None)
-    SampledController.static(D, Ts, fractional=None)
+    SampledController(Ad, Bd, Cd, Dd, Ts, fractional=None, s_grid=None)   # s_grid: LPV controller
+    SampledController.static(D, Ts, fractional=None, s_grid=None)
+    SampledController.stack(controllers, s_grid)
+    SampledController.at(s) -> (Ad, Bd, Cd, Dd)
     SampledController.from_continuous(Ak, Bk, Ck, Dk, Ts, method="bilinear", fractional=None)
     ActuatorLoop(spec, mode="ideal", force_limit=None, current_limit=None, voltage_limit=None,
                  amplifier_gain=None, inverse="centre", plant_has_negative_stiffness=False)

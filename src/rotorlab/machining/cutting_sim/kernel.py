@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 IP = ("k0", "n_steps", "N", "m_ctrl", "rec_every", "sch_every", "periodic", "fly_over", "mode",
-      "inv_gap", "stiff_in_plant", "n_s", "first_sample", "first_sched", "first_rev", "has_ctrl",
+      "inv_gap", "stiff_in_plant", "scheduled", "first_sample", "first_sched", "first_rev", "has_ctrl",
       "gl_on", "gl_in", "gl_out", "gl_L")
 FP = ("dt", "div_limit", "k", "i0", "gap", "k_i", "k_x", "f_lim", "i_lim", "v_lim", "R", "L", "Ka",
       "a_R", "a_c", "gl_scale")
@@ -42,11 +42,13 @@ def kernel():
 
 
 def run_chunk(ip, fp, Phi, q0, q1, Gu, Phi0, Gu0, Cd, Cy, Ca, sidx, swt, sval,
-              chip, fdir, width, fe, Adc, Bdc, Cdc, Ddc, glw, noise,
+              chip, fdir, width, fe, Adc, Bdc, Cdc, Ddc, csidx, cswt, glw, noise,
               x, xc, ring, glbuf, ust, yh, istate, acc, rec, rev):  # pragma: no cover - numba
     """Advance ``ip[1]`` steps from global step ``ip[0]``; returns ``(code, steps_done)``."""
     k0, n_steps, N, m_ctrl, rec_every, se = ip[0], ip[1], ip[2], ip[3], ip[4], ip[5]
-    periodic, fly, mode, inv_gap, stiff, ns = ip[6], ip[7], ip[8], ip[9], ip[10], ip[11]
+    periodic, fly, mode, inv_gap, stiff, sched = ip[6], ip[7], ip[8], ip[9], ip[10], ip[11]
+    ns = Phi.shape[0]
+    ncs = Adc.shape[0]
     first_sample, first_sched, first_rev, has_ctrl = ip[12], ip[13], ip[14], ip[15]
     gl_on, gl_in, gl_out, gl_L = ip[16], ip[17], ip[18], ip[19]
     dt, div_limit, kf, i0, gap, k_i, k_x = fp[0], fp[1], fp[2], fp[3], fp[4], fp[5], fp[6]
@@ -58,6 +60,10 @@ def run_chunk(ip, fp, Phi, q0, q1, Gu, Phi0, Gu0, Cd, Cy, Ca, sidx, swt, sval,
     nu = Ca.shape[1]
     nf = fdir.shape[1]
     nc = xc.shape[0]
+    Adw = np.empty((nc, nc))
+    Bdw = np.empty((nc, ny))
+    Cdw_c = np.empty((nu, nc))
+    Ddw = np.empty((nu, ny))
     nth = Phi.shape[1]
     # working (interpolated) matrices
     Pw = np.empty((nth, n, n))
@@ -100,15 +106,28 @@ def run_chunk(ip, fp, Phi, q0, q1, Gu, Phi0, Gu0, Cd, Cy, Ca, sidx, swt, sval,
     for kk in range(n_steps):
         k = k0 + kk
         # ---- schedule: interpolate the step matrices ------------------------------------------
-        if kk == 0 or (ns > 1 and k % se == 0):
-            if ns > 1:
-                iu = k // se - first_sched
-                i1 = sidx[iu]
-                w1 = swt[iu]
+        if kk == 0 or (sched == 1 and k % se == 0):
+            iu = k // se - first_sched
+            if sched == 1:
                 s_now = sval[iu]
-            else:
-                i1 = 0
-                w1 = 0.0
+            # controller matrices
+            c1 = csidx[iu] if ncs > 1 else 0
+            cw1 = cswt[iu] if ncs > 1 else 0.0
+            c2 = c1 + 1 if ncs > 1 else 0
+            cw0 = 1.0 - cw1
+            for a in range(nc):
+                for b in range(nc):
+                    Adw[a, b] = cw0 * Adc[c1, a, b] + cw1 * Adc[c2, a, b]
+                for b in range(ny):
+                    Bdw[a, b] = cw0 * Bdc[c1, a, b] + cw1 * Bdc[c2, a, b]
+            for a in range(nu):
+                for b in range(nc):
+                    Cdw_c[a, b] = cw0 * Cdc[c1, a, b] + cw1 * Cdc[c2, a, b]
+                for b in range(ny):
+                    Ddw[a, b] = cw0 * Ddc[c1, a, b] + cw1 * Ddc[c2, a, b]
+            # plant step matrices
+            i1 = sidx[iu] if ns > 1 else 0
+            w1 = swt[iu] if ns > 1 else 0.0
             i2 = i1 + 1 if ns > 1 else 0
             w0 = 1.0 - w1
             for jt in range(nth):
@@ -157,9 +176,9 @@ def run_chunk(ip, fp, Phi, q0, q1, Gu, Phi0, Gu0, Cd, Cy, Ca, sidx, swt, sval,
             for a in range(nu):
                 s = 0.0
                 for b in range(nc):
-                    s += Cdc[a, b] * xc[b]
+                    s += Cdw_c[a, b] * xc[b]
                 for b in range(ny):
-                    s += Ddc[a, b] * y[b]
+                    s += Ddw[a, b] * y[b]
                 u[a] = s
             if gl_on == 1:
                 pos = istate[0]
@@ -175,9 +194,9 @@ def run_chunk(ip, fp, Phi, q0, q1, Gu, Phi0, Gu0, Cd, Cy, Ca, sidx, swt, sval,
             for a in range(nc):
                 s = 0.0
                 for b in range(nc):
-                    s += Adc[a, b] * xc[b]
+                    s += Adw[a, b] * xc[b]
                 for b in range(ny):
-                    s += Bdc[a, b] * y[b]
+                    s += Bdw[a, b] * y[b]
                 xcn[a] = s
             for a in range(nc):
                 xc[a] = xcn[a]

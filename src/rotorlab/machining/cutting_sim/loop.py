@@ -74,17 +74,24 @@ class SampledController:
     Parameters
     ----------
     Ad, Bd, Cd, Dd : array_like
-        Shapes ``(nc, nc)``, ``(nc, n_y)``, ``(n_u, nc)``, ``(n_u, n_y)`` (``nc`` may be 0).
+        Shapes ``(nc, nc)``, ``(nc, n_y)``, ``(n_u, nc)``, ``(n_u, n_y)`` (``nc`` may be 0); with
+        ``s_grid`` each carries the leading axis ``n_s``.
     Ts : float
         Sample period (s); a multiple of the simulation step (checked by the simulator).
     fractional : FractionalTerm, optional
         Grunwald-Letnikov term added to ``u``.
+    s_grid : array_like of shape (n_s,), optional
+        Scheduled (LPV) controller: matrices on a strictly increasing grid of the scheduling
+        variable of :func:`simulate_cutting` (``schedule_fn``), interpolated linearly at each
+        schedule update (for a polytopic LPV controller in one parameter with the vertices on the
+        grid this is the convex vertex combination; the vertex realisations must share their
+        state coordinates).
 
     Examples
     --------
     >>> c = SampledController.static([[-1e5, -50.0]], 1e-4)
-    >>> c.n_u, c.n_y, c.nc
-    (1, 2, 0)
+    >>> c.n_u, c.n_y, c.nc, c.n_s
+    (1, 2, 0, 1)
     """
 
     Ad: np.ndarray
@@ -93,15 +100,30 @@ class SampledController:
     Dd: np.ndarray
     Ts: float
     fractional: FractionalTerm | None = None
+    s_grid: np.ndarray | None = None
 
     def __post_init__(self):
         own = "SampledController"
-        Dd = _arr(own, "Dd", np.atleast_2d(np.asarray(self.Dd, float)), 2)
-        nu, ny = Dd.shape
-        nc = 0 if np.size(self.Ad) == 0 else np.atleast_2d(np.asarray(self.Ad, float)).shape[0]
-        Ad = _arr(own, "Ad", np.asarray(self.Ad, float).reshape(nc, nc) if nc == 0 else self.Ad, 2, (nc, nc))
-        Bd = _arr(own, "Bd", np.asarray(self.Bd, float).reshape(nc, ny) if nc == 0 else self.Bd, 2, (nc, ny))
-        Cd = _arr(own, "Cd", np.asarray(self.Cd, float).reshape(nu, nc) if nc == 0 else self.Cd, 2, (nu, nc))
+        lead = ()
+        if self.s_grid is not None:
+            sg = _arr(own, "s_grid", self.s_grid, 1)
+            if sg.size < 2 or np.any(np.diff(sg) <= 0):
+                raise ParameterError(message(f"The 's_grid' of {own}", "at least 2 strictly increasing values",
+                                             sg.tolist()[:6], "sort the grid and drop duplicates."))
+            object.__setattr__(self, "s_grid", sg)
+            lead = (sg.size,)
+        e = len(lead)
+        Dd = np.asarray(self.Dd, float)
+        Dd = _arr(own, "Dd", np.atleast_2d(Dd) if e == 0 else Dd, 2 + e, lead + (None, None))
+        nu, ny = Dd.shape[-2:]
+        Ad0 = np.asarray(self.Ad, float)
+        nc = 0 if Ad0.size == 0 else Ad0.shape[-1]
+        if nc == 0:
+            Ad, Bd, Cd = np.zeros(lead + (0, 0)), np.zeros(lead + (0, ny)), np.zeros(lead + (nu, 0))
+        else:
+            Ad = _arr(own, "Ad", self.Ad, 2 + e, lead + (nc, nc))
+            Bd = _arr(own, "Bd", self.Bd, 2 + e, lead + (nc, ny))
+            Cd = _arr(own, "Cd", self.Cd, 2 + e, lead + (nu, nc))
         for k, v in dict(Ad=Ad, Bd=Bd, Cd=Cd, Dd=Dd).items():
             object.__setattr__(self, k, np.ascontiguousarray(v))
         ts = self.Ts
@@ -116,24 +138,64 @@ class SampledController:
     @property
     def nc(self) -> int:
         """Number of controller states."""
-        return self.Ad.shape[0]
+        return self.Ad.shape[-1]
 
     @property
     def n_u(self) -> int:
         """Number of outputs (actuator commands)."""
-        return self.Dd.shape[0]
+        return self.Dd.shape[-2]
 
     @property
     def n_y(self) -> int:
         """Number of inputs (sensors)."""
-        return self.Dd.shape[1]
+        return self.Dd.shape[-1]
+
+    @property
+    def n_s(self) -> int:
+        """Number of scheduling grid points (1 when not scheduled)."""
+        return 1 if self.s_grid is None else self.s_grid.size
+
+    def stacked(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(Ad, Bd, Cd, Dd)`` with the leading grid axis (length 1 when not scheduled)."""
+        if self.s_grid is not None:
+            return self.Ad, self.Bd, self.Cd, self.Dd
+        return self.Ad[None], self.Bd[None], self.Cd[None], self.Dd[None]
+
+    def at(self, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(Ad, Bd, Cd, Dd)`` at scheduling value ``s`` (linear interpolation, clipped to the grid)."""
+        mats = self.stacked()
+        if self.s_grid is None:
+            return tuple(m[0] for m in mats)
+        from rotorlab.machining.cutting_sim.discretise import schedule_index
+
+        i, w = schedule_index(self.s_grid, np.atleast_1d(float(s)))
+        i, w = int(i[0]), float(w[0])
+        return tuple((1 - w) * m[i] + w * m[i + 1] for m in mats)
 
     @classmethod
-    def static(cls, D, Ts: float, fractional: FractionalTerm | None = None) -> SampledController:
-        """Static gain ``u = D y`` (e.g. PD on displacement and velocity sensors: ``[[-kp, -kd]]``)."""
-        D = np.atleast_2d(np.asarray(D, float))
-        nu, ny = D.shape
-        return cls(np.zeros((0, 0)), np.zeros((0, ny)), np.zeros((nu, 0)), D, Ts, fractional)
+    def static(cls, D, Ts: float, fractional: FractionalTerm | None = None, s_grid=None) -> SampledController:
+        """Static gain ``u = D y`` (e.g. PD on displacement and velocity sensors: ``[[-kp, -kd]]``).
+
+        With ``s_grid``, ``D`` has shape ``(n_s, n_u, n_y)`` (gain scheduling).
+        """
+        D = np.asarray(D, float)
+        D = np.atleast_2d(D) if s_grid is None else D
+        nu, ny = D.shape[-2:]
+        lead = D.shape[:-2]
+        return cls(np.zeros(lead + (0, 0)), np.zeros(lead + (0, ny)), np.zeros(lead + (nu, 0)), D, Ts,
+                   fractional, s_grid)
+
+    @classmethod
+    def stack(cls, controllers, s_grid) -> SampledController:
+        """Scheduled controller from unscheduled ones (same sizes, ``Ts`` and fractional term)."""
+        cs = list(controllers)
+        ok = cs and all(isinstance(c, cls) and c.s_grid is None for c in cs)
+        if not ok or len({(c.Ad.shape, c.Dd.shape, float(c.Ts)) for c in cs}) != 1:
+            raise ParameterError(message("The 'controllers' of SampledController.stack",
+                                         "unscheduled SampledControllers with equal sizes and Ts",
+                                         [type(c).__name__ for c in cs][:4], "discretise every vertex alike."))
+        return cls(*(np.stack([getattr(c, k) for c in cs]) for k in ("Ad", "Bd", "Cd", "Dd")), cs[0].Ts,
+                   cs[0].fractional, s_grid)
 
     @classmethod
     def from_continuous(cls, Ak, Bk, Ck, Dk, Ts: float, method: str = "bilinear",

@@ -61,10 +61,13 @@ def reference_simulate(plant, geometry, speed_rpm, depth_m, feed_m_per_rev, *, d
                            "voltage_v", "f_act_n", "gap_m", "f_cut_n")}
     xs = [x.copy()]
     M = interpolate_tables(mats, plant, 0.0)
+    K = None if c is None else c.at(0.0)
     stopped = None
     for k in range(n_steps):
-        if plant.n_s > 1 and k % se == 0:
-            M = interpolate_tables(mats, plant, float(schedule_values(pr, np.array([k * dt]))[0]))
+        if pr["scheduled"] and k % se == 0:
+            s_k = float(schedule_values(pr, np.array([k * dt]))[0])
+            M = interpolate_tables(mats, plant, s_k)
+            K = None if c is None else c.at(s_k)
         j = k % N
         jj = 0 if pr["constant"] else j
         d = M["Cd"] @ x
@@ -74,7 +77,7 @@ def reference_simulate(plant, geometry, speed_rpm, depth_m, feed_m_per_rev, *, d
             break
         if c is not None and k % m == 0:
             y = M["Cy"] @ x + (noise[k // m] if noise is not None else 0.0)
-            u_cmd = c.Cd @ xc + c.Dd @ y
+            u_cmd = K[2] @ xc + K[3] @ y
             if fr is not None:
                 e_hist[n_e] = y[fr.input_index]
                 n_e += 1
@@ -82,7 +85,7 @@ def reference_simulate(plant, geometry, speed_rpm, depth_m, feed_m_per_rev, *, d
                 u_cmd = u_cmd.copy()
                 u_cmd[fr.output_index] += fr.gain * c.Ts ** (-fr.lam) * float(
                     w_gl[:L1] @ e_hist[n_e - 1::-1][:L1])
-            xc = c.Ad @ xc + c.Bd @ y
+            xc = K[0] @ xc + K[1] @ y
         g = M["Ca"] @ x
         f_act = np.zeros(nu)
         volt = np.zeros(nu)

@@ -129,12 +129,14 @@ def prepare(plant, geometry, speed_rpm, depth_m, feed_m_per_rev, *, duration_s=N
     if noise.shape != (plant.n_y,) or np.any(~np.isfinite(noise)) or np.any(noise < 0):
         raise ParameterError(message("The 'noise_std'", f"a number >= 0 or {plant.n_y} numbers >= 0 (sensor units)",
                                      noise_std, "give the standard deviation of each sensor's noise."))
-    if plant.n_s > 1 and schedule_fn is None:
-        raise ParameterError(message("The 'schedule_fn' of a scheduled plant", "a callable s(t) or a table (t, s)",
-                                     None, "give e.g. lambda t: x_start - feed * speed_rpm / 60 * t."))
-    if plant.n_s == 1 and schedule_fn is not None:
-        raise ParameterError(message("The 'schedule_fn'", "None for a plant without s_grid", "a schedule",
-                                     "give CuttingPlant(..., s_grid=...) with stacked matrices."))
+    scheduled = plant.n_s > 1 or (controller is not None and controller.n_s > 1)
+    if scheduled and schedule_fn is None:
+        raise ParameterError(message("The 'schedule_fn' of a scheduled plant/controller",
+                                     "a callable s(t) or a table (t, s)", None,
+                                     "give e.g. lambda t: x_start - feed * speed_rpm / 60 * t."))
+    if not scheduled and schedule_fn is not None:
+        raise ParameterError(message("The 'schedule_fn'", "None without a scheduled plant or controller",
+                                     "a schedule", "give CuttingPlant(..., s_grid=...) with stacked matrices."))
     se = N if schedule_every is None else schedule_every
     if isinstance(se, bool) or int(se) != se or se < 1:
         raise ParameterError(message("The 'schedule_every'", "an integer >= 1 (steps)", schedule_every,
@@ -158,7 +160,7 @@ def prepare(plant, geometry, speed_rpm, depth_m, feed_m_per_rev, *, duration_s=N
                 depth_m=depth, feed_m_per_rev=feed, T=T, N=N, dt=dt, m_ctrl=m_ctrl, n_steps=n_steps,
                 record_every=int(record_every), schedule_every=int(se), schedule_fn=schedule_fn, x0=x0,
                 noise_std=noise, divergence_limit=div, tables=tables, constant=constant, mats=mats, act=act,
-                fe=feed * tables["feed_dir"])
+                fe=feed * tables["feed_dir"], scheduled=scheduled)
 
 
 def schedule_values(prep, t) -> np.ndarray:
@@ -219,7 +221,8 @@ def simulate_cutting(plant: CuttingPlant, geometry: ProcessGeometry, speed_rpm: 
     record_every : int, optional
         Record every this many steps (default: at most about 200 000 records).
     schedule_fn : callable or tuple of arrays, optional
-        ``s(t)`` (t in s, vectorised) or ``(t_table, s_table)`` for a scheduled plant.
+        ``s(t)`` (t in s, vectorised) or ``(t_table, s_table)`` for a scheduled plant and/or
+        controller (the same variable ``s`` for both, each on its own grid).
     schedule_every : int, optional
         Steps between schedule updates (default: once per revolution).
     x0 : array_like of shape (n,), optional
@@ -252,9 +255,9 @@ def simulate_cutting(plant: CuttingPlant, geometry: ProcessGeometry, speed_rpm: 
     nc = 0 if c is None else c.nc
     ny, nu, nd, nf = p.n_y, p.n_u, p.n_d, p.n_f
     if c is not None:
-        Adc, Bdc, Cdc, Ddc = c.Ad, c.Bd, c.Cd, c.Dd
+        Adc, Bdc, Cdc, Ddc = c.stacked()
     else:
-        Adc, Bdc, Cdc, Ddc = np.zeros((0, 0)), np.zeros((0, ny)), np.zeros((nu, 0)), np.zeros((nu, ny))
+        Adc, Bdc, Cdc, Ddc = np.zeros((1, 0, 0)), np.zeros((1, 0, ny)), np.zeros((1, nu, 0)), np.zeros((1, nu, ny))
     fr = None if c is None else c.fractional
     glw = fr.weights() if fr is not None else np.zeros(1)
     gl_scale = fr.gain * c.Ts ** (-fr.lam) if fr is not None else 0.0
@@ -282,22 +285,25 @@ def simulate_cutting(plant: CuttingPlant, geometry: ProcessGeometry, speed_rpm: 
         n_samp = _ceil_div(k1, m) - first_sample
         noise = rng.standard_normal((n_samp, ny)) * pr["noise_std"] if (c is not None and ny) \
             else np.zeros((max(n_samp, 1), ny))
-        if p.n_s > 1:
+        first_sched, sval = 0, np.zeros(1)
+        sidx, swt, csidx, cswt = np.zeros(1, np.int64), np.zeros(1), np.zeros(1, np.int64), np.zeros(1)
+        if pr["scheduled"]:
             first_sched = k0 // se
             ku = np.arange(first_sched, (k1 - 1) // se + 1) * se
             sval = schedule_values(pr, ku * pr["dt"])
-            sidx, swt = schedule_index(p.s_grid, sval)
-        else:
-            first_sched, sidx, swt, sval = 0, np.zeros(1, np.int64), np.zeros(1), np.zeros(1)
+            if p.n_s > 1:
+                sidx, swt = schedule_index(p.s_grid, sval)
+            if c is not None and c.n_s > 1:
+                csidx, cswt = schedule_index(c.s_grid, sval)
         rec = np.full((n_rec, ncol), np.nan)
         rev = np.full((_ceil_div(n, N), 15 + nd), np.nan)
         ip = np.array([k0, n, N, m, re_, se, int(not pr["constant"]), int(pr["geometry"].contact == "fly_over"),
-                       a["mode"], a["inv_gap"], a["stiff"], p.n_s, first_sample, first_sched, k0 // N,
+                       a["mode"], a["inv_gap"], a["stiff"], int(pr["scheduled"]), first_sample, first_sched, k0 // N,
                        int(c is not None), int(fr is not None), 0 if fr is None else fr.input_index,
                        0 if fr is None else fr.output_index, glw.size - 1], np.int64)
         args = (ip, fp, mats["Phi"], mats["q0"], mats["q1"], mats["Gu"], mats["Phi0"], mats["Gu0"],
                 p.Cd, p.Cy, p.Ca, sidx, swt, sval, tb["chip_dir"], tb["force_dir"], mats["width"],
-                pr["fe"], Adc, Bdc, Cdc, Ddc, glw, noise, x, xc, ring, glbuf, ust, yh, istate, acc, rec, rev)
+                pr["fe"], Adc, Bdc, Cdc, Ddc, csidx, cswt, glw, noise, x, xc, ring, glbuf, ust, yh, istate, acc, rec, rev)
         # one array layout (C-contiguous, writeable) -> one compiled signature, cached on disk
         code, done = kern(*(v if (v.flags.c_contiguous and v.flags.writeable) else np.require(
             v, v.dtype, ["C", "W", "A"]) for v in args))
