@@ -83,7 +83,8 @@ def check_out_dir(out: str | Path | None, option: str = "--out") -> None:
     why = _probe_writable(base)
     if why is not None:
         raise ParameterError(message(
-            f"The {option} directory '{out}'", "writable", f"'{base}' is not writable ({why})",
+            f"The {option} directory '{out}'", "writable",
+            f"no directory can be created in '{base}' ({why})",
             f"choose a {option} directory you can write to, e.g. {option} results/run1."))
 
 
@@ -124,7 +125,8 @@ def check_out_file(path: str | Path | None, option: str) -> None:
     why = _probe_writable(base)
     if why is not None:
         raise ParameterError(message(
-            f"The {option} file '{path}'", "writable", f"'{base}' is not writable ({why})",
+            f"The {option} file '{path}'", "writable",
+            f"no file can be created in '{base}' ({why})",
             f"choose a {option} file in a directory you can write to."))
 
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import difflib
 import json
+import re
 import types
 import typing
 from dataclasses import dataclass
@@ -173,10 +174,6 @@ def read_toml(path: str | Path) -> dict[str, Any]:
             f"a non-UTF-8 byte 0x{raw[exc.start]:02x} on line {line}",
             "save the file as UTF-8, or check that this is the config and not a binary file."
         )) from None
-    if not text.strip():
-        raise ConfigError(message(f"The config file '{p}'", "a TOML file with tables",
-                                  "an empty file", "write the tables of the command, e.g. "
-                                  "copy a bundled example from src/rotorlab/data/."))
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -184,6 +181,11 @@ def read_toml(path: str | Path) -> dict[str, Any]:
             f"The config file '{p}' must be valid TOML. Got a syntax error: {exc}. "
             "Fix: correct the line named above (strings with units need quotes: \"20 um\")."
         ) from None
+    if not data:
+        raise ConfigError(message(f"The config file '{p}'", "a TOML file with tables",
+                                  "an empty file" if not text.strip() else "only comments",
+                                  "write the tables of the command, e.g. copy a bundled "
+                                  "example from src/rotorlab/data/."))
     bad = _non_finite(data)
     if bad is not None:
         key, value = bad
@@ -391,6 +393,36 @@ def format_validation_error(exc: ValidationError, root: type) -> str:
             else:
                 lines.append(f"Unknown {what} '{path}' in {owner}: allowed keys: "
                              f"{', '.join(allowed) or '(none)'}. Fix: remove or rename it.")
+        elif kind in ("literal_error", "enum"):
+            expected = str(err.get("ctx", {}).get("expected", ""))
+            options = re.findall(r"'([^']*)'", expected)
+            close = difflib.get_close_matches(str(got), options, n=1)
+            hint = f"did you mean '{close[0]}'? " if close else ""
+            lines.append(f"The field '{path}' of {owner} must be one of {expected}. Got {got!r}. "
+                         f"Fix: {hint}write {name} = \"{close[0] if close else options[0] if options else ''}\".")
+        elif kind == "union_tag_invalid":
+            ctx = err.get("ctx", {})
+            tag_key = str(ctx.get("discriminator", "")).strip("'")
+            options = re.findall(r"'([^']*)'", str(ctx.get("expected_tags", "")))
+            close = difflib.get_close_matches(str(ctx.get("tag")), options, n=1)
+            hint = f"did you mean '{close[0]}'? " if close else ""
+            lines.append(f"The '{tag_key}' of the '{path}' table must be one of {ctx.get('expected_tags')}. "
+                         f"Got {ctx.get('tag')!r}. Fix: {hint}write {tag_key} = "
+                         f"\"{close[0] if close else options[0] if options else ''}\".")
+        elif kind in ("bool_parsing", "bool_type"):
+            lines.append(f"The field '{path}' of {owner} must be true or false. Got {got!r}. "
+                         f"Fix: write {name} = true or {name} = false (no quotes).")
+        elif kind in ("list_type", "tuple_type"):
+            tables = isinstance(got, dict)
+            lines.append(f"The field '{path}' of {owner} must be a list. Got {got!r}. Fix: "
+                         + (f"write [[...{name}]] (double brackets) for each entry of a list of "
+                            "tables." if tables else f"write {name} = [value, value, ...]."))
+        elif kind in ("model_type", "model_attributes_type", "dict_type"):
+            lines.append(f"The field '{path}' of {owner} must be a table. Got {got!r}. Fix: write "
+                         f"it as a [...{name}] table (or an inline table {name} = {{ key = value }}).")
+        elif kind in ("string_type", "str_type"):
+            lines.append(f"The field '{path}' of {owner} must be a string. Got {got!r}. Fix: put "
+                         f"the value in quotes: {name} = \"...\".")
         elif kind == "finite_number":
             lines.append(f"The field '{path}' of {owner} must be a finite number{ustr}. "
                          f"Got {got!r}. Fix: give a finite value{ustr}.")

@@ -222,9 +222,12 @@ def _read_csv(path: Path) -> dict:
                                   "(a comma)."))
     if np.isnan(data).any():
         r, c = (int(v) for v in np.argwhere(np.isnan(data))[0])
-        raise SignalError(message(f"The CSV file {path.name}", "numbers in every cell",
-                                  f"a non-number or empty cell in row {r + 2}, column "
-                                  f"'{names[c]}'", "fix or remove that row."))
+        cells = lines[r + 1].split(",")
+        cell = cells[c].strip() if c < len(cells) else ""
+        got = (f"a NaN sample in row {r + 2}, column '{names[c]}'" if cell.lower() == "nan" else
+               f"{'an empty cell' if not cell else repr(cell)} in row {r + 2}, column '{names[c]}'")
+        raise SignalError(message(f"The CSV file {path.name}", "numbers in every cell", got,
+                                  "fix or remove that row (NaN samples are not accepted)."))
     return {n: data[:, i] for i, n in enumerate(names)}
 
 
@@ -291,16 +294,18 @@ def read_recording(path, *, time_col: str = "time_s", speed_col: str = "speed_hz
     """
     path = Path(path)
     if not path.is_file():
-        raise SignalError(message("The recording", "an existing file", str(path),
-                                  "check the path."))
+        raise SignalError(message("The recording", "an existing file",
+                                  f"{path} ({'a directory' if path.is_dir() else 'no such file'})",
+                                  "check the path (a .csv, .npz or .wav file)."))
     if path.suffix.lower() == ".wav":
         import scipy.io.wavfile as wav
 
         try:
             fs, data = wav.read(path)
-        except (ValueError, OSError) as exc:
-            raise SignalError(message(f"The WAV file {path.name}", "a readable WAV",
-                                      str(exc)[:80], "export it again.")) from exc
+        except (ValueError, OSError, EOFError, UnboundLocalError) as exc:  # scipy, truncated file
+            why = str(exc)[:80] if isinstance(exc, (ValueError, OSError)) else "a truncated file"
+            raise SignalError(message(f"The WAV file {path.name}", "a readable WAV", why,
+                                      "export it again (PCM or float WAV).")) from None
         data = np.asarray(data, float).reshape(len(data), -1)
         names = list(wav_columns) if wav_columns else \
             ["speed_hz"] + [f"ch{i}" for i in range(1, data.shape[1])]

@@ -303,7 +303,7 @@ def campbell(model: LinearRotorModel, speeds_hz: Sequence[float], n_whirls: int 
     s = np.asarray(speeds_hz, dtype=float)
     if s.ndim != 1 or len(s) < 2 or np.any(np.diff(s) <= 0) or s[0] < 0:
         raise ParameterError(message("The 'speeds_hz'", "at least 2 ascending speeds >= 0 (Hz)",
-                                     list(np.atleast_1d(s)), "give e.g. speeds_hz = [0, 10, 20]."))
+                                     np.atleast_1d(s).tolist(), "give e.g. speeds_hz = [0, 10, 20]."))
     if n_modes < 1:
         raise ParameterError(message("The 'n_whirls'", "an integer >= 1", n_modes,
                                      "ask for >= 1 whirl branch."))
