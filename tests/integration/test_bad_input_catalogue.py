@@ -481,3 +481,44 @@ def test_real_entry_point_prints_no_traceback(argv, needle, tmp_path):
     _check(proc.returncode, proc.stdout + proc.stderr, needle)
     assert proc.stdout == ""  # the error goes to stderr
     assert not (tmp_path / "out").exists()
+
+
+# -- help and version (issue 16: rich markup swallowed the [table] names) -----------------------
+def test_version():
+    from rotorlab import __version__
+
+    res = CliRunner().invoke(app, ["--version"])
+    assert res.exit_code == 0 and res.output.strip() == f"rotorlab {__version__}"
+
+
+def test_root_help_shows_the_ml_install_hint_and_table_names():
+    res = CliRunner().invoke(app, ["--help"])
+    assert res.exit_code == 0
+    text = " ".join(res.output.split())
+    assert 'pip install -c constraints.txt -e ".[ml]"' in text
+    assert "[rotor]" in text and "[lobes.sweep]" in text
+
+
+@pytest.mark.parametrize("command", sorted(cmd.name for cmd in app.registered_commands))
+def test_help_keeps_every_table_name(command):
+    # Reference: the help text as written in the source; every "[table]" it names must be
+    # printed (none swallowed as markup) and no escaping backslash may show.
+    import inspect
+
+    from typer.models import ParameterInfo
+
+    info = next(c for c in app.registered_commands if c.name == command)
+    sources = [info.help or inspect.getdoc(info.callback) or ""]
+    sources += [p.default.help or "" for p in inspect.signature(info.callback).parameters.values()
+                if isinstance(p.default, ParameterInfo)]
+    names = set(re.findall(r"\[\[?[a-z_]+(?:\.[a-z_]+)*\]\]?", " ".join(sources)))
+    res = CliRunner().invoke(app, [command, "--help"], terminal_width=200)
+    assert res.exit_code == 0
+    printed = " ".join(res.output.split())
+    assert "\\[" not in printed
+    for name in names:
+        assert name in printed, (name, printed)
+    if command == "lobes":
+        assert "[lobes.sweep]" in printed and "[lobes]" in printed
+    if command == "modal":
+        assert "[rotor]" in printed and "[modal]" in printed
