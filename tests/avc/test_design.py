@@ -1,4 +1,4 @@
-"""Tests of the chapter-5 AVC analyses (rotorlab.control.rotor_avc)."""
+"""Tests of the chapter-5 AVC analyses (rotorlab.avc.design)."""
 
 import warnings
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import control
-from rotorlab.control import avc_simulation as sim
-from rotorlab.control import rotor_avc as avc
+from rotorlab.avc import design as avc
+from rotorlab.avc import simulation as sim
 from rotorlab.control.adaptive import lms_sensitivity
 from rotorlab.core.errors import ParameterError
 

@@ -1,16 +1,16 @@
-"""Tests of the chapter-5 control plant (rotorlab.control.rotor_plant)."""
+"""Tests of the chapter-5 control plant (rotorlab.avc.plant)."""
 
 import numpy as np
 import pytest
 
-from rotorlab.control.actuator import actuator_preset
-from rotorlab.control.rotor_plant import (
+from rotorlab.avc.plant import (
     PlantSpec,
     build_rotor_plant,
     misalignment_force,
     plant_fe_model,
     uncertain_plant,
 )
+from rotorlab.control.actuator import actuator_preset
 from rotorlab.core.errors import ParameterError
 from rotorlab.rotor.frf import frf
 from rotorlab.rotor.modal import undamped_modes

@@ -1,6 +1,6 @@
 """Active vibration control of the chapter-5 rotor: mu feedback design and analyses.
 
-Analyses on the plant of :mod:`rotorlab.control.rotor_plant` (thesis sec. 5.3-5.9):
+Analyses on the plant of :mod:`rotorlab.avc.plant` (thesis sec. 5.3-5.9):
 
 * :func:`design_mu` -- mu-synthesis by D-K iteration (eq 5.6-5.10, :mod:`rotorlab.control.dk`)
   on a generalised plant (:func:`generalized_plant`) with the support-stiffness parameters
@@ -22,8 +22,8 @@ Analyses on the plant of :mod:`rotorlab.control.rotor_plant` (thesis sec. 5.3-5.
 * :func:`cancellation_study` -- S/KS mixed sensitivity versus the input-disturbance
   formulation on this plant (:mod:`rotorlab.control.hinf`).
 
-Simulations are in :mod:`rotorlab.control.avc_simulation`, the whole study in
-:mod:`rotorlab.control.avc_study`.  Units: SI at the interfaces; inside the designs
+Simulations are in :mod:`rotorlab.avc.simulation`, the whole study in
+:mod:`rotorlab.avc.study`.  Units: SI at the interfaces; inside the designs
 displacements are in micrometres (the controllers take um and return A), which keeps the
 H-infinity problems well scaled.
 """
@@ -37,7 +37,7 @@ from typing import Annotated
 import numpy as np
 from pydantic import Field, model_validator
 
-from rotorlab.control.rotor_plant import (
+from rotorlab.avc.plant import (
     PlantSpec,
     RotorPlant,
     build_rotor_plant,
@@ -366,7 +366,7 @@ def sampled_rs_mu(spec: AvcSpec, Kd, omega=None) -> dict:
     The uncertainty stays continuous (a stiffness acts instantly); the controller is the
     discrete ``Kd`` behind a ZOH, represented at the forcing frequency by
     ``k(jw) = Kd(e^{jwT}) (1 - e^{-jwT})/(jwT)`` (aliased components neglected).  With the
-    continuous LFT plant of :func:`rotorlab.control.rotor_plant.uncertain_plant`,
+    continuous LFT plant of :func:`rotorlab.avc.plant.uncertain_plant`,
     ``M11 = G_zw + G_zi k UM G_yw / (1 - UM G_yi k)`` and the mixed-mu upper bound (real
     scalar blocks, SLICOT AB13MD) is evaluated on a dense grid up to fs/2.
 

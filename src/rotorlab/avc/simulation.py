@@ -1,6 +1,6 @@
 """Sampled-loop simulations of the chapter-5 rotor: open loop, feedback, AFFC, hybrid.
 
-The continuous reduced plant (:mod:`rotorlab.control.rotor_plant`) runs under a discrete
+The continuous reduced plant (:mod:`rotorlab.avc.plant`) runs under a discrete
 controller at ``fs`` with a zero-order hold (:func:`rotorlab.control.discrete.simulate_loop`);
 the disturbances are the unbalance (eq 5.11), the coupling misalignment (eq 5.1b) and an
 optional crack-equivalent 2X force, for a speed profile with the 20 -> 25 Hz ramp.
@@ -10,7 +10,7 @@ the conventional AFFC of Figure 5.2a (eq 5.16, fixed frequency, or eq 5.17-5.19 
 the hybrid of Figure 5.2b / 5.9: feedback plus the multi-harmonic AFFC restarted by the
 Figure 5.6 supervisor (ANF change detection + Goertzel refinement,
 :class:`rotorlab.control.estimators.FeedforwardSupervisor`).  Two additions to Figure 5.6,
-both switchable in :class:`~rotorlab.control.rotor_avc.AvcSpec`: the ANF and the Goertzel
+both switchable in :class:`~rotorlab.avc.design.AvcSpec`: the ANF and the Goertzel
 record see the *estimated disturbance* ``e - g * u_ff`` (``g`` the discrete loop model), so a
 converged canceller does not blind the change detector; and a low-pass in front of the ANF
 keeps it on 1X when the misalignment 2X dominates.
@@ -25,8 +25,8 @@ from typing import Literal
 
 import numpy as np
 
-from rotorlab.control.rotor_avc import UM, AvcSpec, _sampled_plant, closed_loop_plant_d
-from rotorlab.control.rotor_plant import (
+from rotorlab.avc.design import UM, AvcSpec, _sampled_plant, closed_loop_plant_d
+from rotorlab.avc.plant import (
     RotorPlant,
     build_rotor_plant,
     misalignment_force,

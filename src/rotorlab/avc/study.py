@@ -1,7 +1,7 @@
 """The chapter-5 AVC study as one call: designs, simulations, measured goals, results.
 
-:func:`run_avc_study` chains the analyses of :mod:`rotorlab.control.rotor_avc` for an
-:class:`~rotorlab.control.rotor_avc.AvcSpec` and returns labelled results
+:func:`run_avc_study` chains the analyses of :mod:`rotorlab.avc.design` for an
+:class:`~rotorlab.avc.design.AvcSpec` and returns labelled results
 (:class:`AvcFrequencyResult`, :class:`AvcTimeResult`, :class:`AvcSpectrumResult`) and a
 JSON-safe summary of every measured figure.  The CLI (``rotorlab avc``) and the thesis case
 runner (:mod:`rotorlab.cases.chapter5`) both call it.
@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from rotorlab.control import avc_simulation as sim
-from rotorlab.control import rotor_avc as avc
+from rotorlab.avc import design as avc
+from rotorlab.avc import simulation as sim
 from rotorlab.core.result import Result, jsonable
 
 __all__ = ["AvcFrequencyResult", "AvcTimeResult", "AvcSpectrumResult", "AvcStudy",

@@ -1,6 +1,6 @@
 """Chapter 5 of the thesis: active vibration control of the rotor (mu, AFFC, hybrid).
 
-Runs :func:`rotorlab.control.avc_study.run_avc_study` on the bundled ``avc_chapter5.toml``
+Runs :func:`rotorlab.avc.study.run_avc_study` on the bundled ``avc_chapter5.toml``
 and sets the measured figures beside the thesis's (sec. 5.6-5.9).  The thesis values below
 are used only for the "thesis" column of the validation table.
 """
@@ -30,8 +30,8 @@ def config_path() -> Path:
 
 
 def load_spec(path=None):
-    """Read an :class:`~rotorlab.control.rotor_avc.AvcSpec` from the ``[avc]`` table."""
-    from rotorlab.control.rotor_avc import AvcSpec
+    """Read an :class:`~rotorlab.avc.design.AvcSpec` from the ``[avc]`` table."""
+    from rotorlab.avc.design import AvcSpec
 
     return AvcSpec.from_toml(config_path() if path is None else path, section="avc")
 
@@ -156,7 +156,7 @@ def run(outdir: str | Path, *, quick: bool = False) -> CaseOutput:
     quick : bool
         Shorter simulations, coarser grids.
     """
-    from rotorlab.control.avc_study import run_avc_study
+    from rotorlab.avc.study import run_avc_study
 
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
@@ -182,7 +182,7 @@ def write_figures(study, report: Report, outdir: Path | None = None) -> None:
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from rotorlab.control.rotor_avc import UM
+    from rotorlab.avc.design import UM
 
     d = study.design
     if d is not None:

@@ -1,6 +1,6 @@
 """``rotorlab avc``: the chapter-5 active vibration control study (mu, AFFC, hybrid).
 
-The config is a TOML file with an ``[avc]`` table (:class:`rotorlab.control.rotor_avc.AvcSpec`)
+The config is a TOML file with an ``[avc]`` table (:class:`rotorlab.avc.design.AvcSpec`)
 and its ``[avc.plant]`` and ``[avc.weights]`` sub-tables.  Bundled example:
 ``src/rotorlab/data/avc_chapter5.toml``.
 """
@@ -24,8 +24,8 @@ Example: rotorlab avc src/rotorlab/data/avc_chapter5.toml --out results/avc --qu
 
 
 def _run(config: Path, out: Path, quick: bool) -> dict:
+    from rotorlab.avc.study import run_avc_study
     from rotorlab.cases.chapter5 import load_spec, write_figures
-    from rotorlab.control.avc_study import run_avc_study
     from rotorlab.report import Report
 
     spec = load_spec(config)
