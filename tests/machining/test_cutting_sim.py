@@ -134,7 +134,8 @@ def test_compiled_kernel_equals_plain_python_loop_all_features(mode):
     act = ActuatorLoop(spec, mode=mode, inverse="gap", force_limit=10.0, current_limit=0.5,
                        plant_has_negative_stiffness=True)
     kw = dict(n_revs=5, steps_per_rev=200, controller=ctrl, actuator=act, noise_std=[1e-7, 1e-4], seed=5,
-              x0=[1e-4, -5e-5, 0, 0], schedule_fn=lambda t: 0.1 + 1.5 * t, schedule_every=3)
+              x0=[1e-4, -5e-5, 0, 0], schedule_fn=lambda t: 0.1 + 1.5 * t, schedule_every=3,
+              depth_scale=[1.0, 0.7, 0.2])
     r = simulate_cutting(plant, geom, 600.0, 1e-3, 5e-5, record_every=1, **kw)
     ref = reference_simulate(plant, geom, 600.0, 1e-3, 5e-5, **kw)
     for name in ("d_m", "h_m", "surface_error_m", "current_a", "f_act_n", "u_cmd_n", "f_cut_n", "gap_m"):
@@ -406,19 +407,26 @@ def test_schedule_interpolation_error_is_second_order():
     assert 0.15 < errs[1] / errs[0] < 0.35  # halving the spacing: error / 4
 
 
-def test_scheduled_static_deflection_follows_the_location():
+@pytest.mark.parametrize("with_depth_scale", [False, True])
+def test_scheduled_static_deflection_follows_the_location(with_depth_scale):
     # tool moving along the "shaft": s(t) from 0 to 1 over the run; the per-revolution deflection
-    # tracks the static value Kf b feed / (k(s) + 0) (reference: DC gain at s(t); the static chip is the feed)
+    # tracks the static value Kf b(s) feed / k(s) (reference: DC gain at s(t); the static chip is the
+    # feed); with depth_scale the width falls linearly to 0 at s = 1 (no stock)
     grid = np.linspace(0.0, 1.0, 21)
     plant, m, k0 = _scheduled_single_mode(grid)
     b, feed, n_revs = 5e-4, 1e-4, 400
     T = 0.1
+    scale = (1 - grid) if with_depth_scale else None
     r = simulate_cutting(plant, ProcessGeometry([[1.0]], [[KF]]), 600.0, b, feed, n_revs=n_revs, steps_per_rev=200,
-                         schedule_fn=lambda t: t / (n_revs * T), schedule_every=1)
+                         schedule_fn=lambda t: t / (n_revs * T), schedule_every=1, depth_scale=scale)
     ps = r.data["rev_p_start"].values[50:]
     s_rev = np.arange(n_revs)[50:] / n_revs
-    ref = KF * b * feed / (k0 * (1 + s_rev))
+    ref = KF * b * feed / (k0 * (1 + s_rev)) * ((1 - s_rev) if with_depth_scale else 1.0)
     assert np.abs(ps - ref).max() < 2e-3 * ref.max()
+    if with_depth_scale:  # the recorded cutting force follows the width too
+        f_end = r.data["f_cut_n"].values[-1, 0]
+        assert f_end == pytest.approx(KF * b * feed * (1 - r.data["s"].values[-1]), rel=2e-3)
+    assert r.data["rev_h_fluct_rms"].values[-1] < 1e-3 * feed
 
 
 def test_chatter_verdict_and_frequency():

@@ -28,7 +28,7 @@ Model per step ``k`` (``dt = T / steps_per_rev``, spindle angle ``theta_k = 2 pi
     d = Cd x,  p = chip_dir(theta) . d,  surface ring S (one revolution long)
     h = feed * feed_dir(theta) - S(t - T) - p          (linear: S(t) = -p(t))
     fly_over: h <= 0 -> no force, S(t) = S(t - T) - feed * feed_dir   (the deepest cut stays)
-    F_cut = b(theta) * force_dir(theta) * h,   b = depth * width_scale + width_offset
+    F_cut = b(theta) * force_dir(theta) * h,   b = depth_scale(s) (depth * width_scale + width_offset)
     y = Cy x + noise (at t = i Ts);  u = controller(y) (held);  F_act = actuator(u, g = Ca x)
     surface_error = -S  (material left, m)
 
@@ -52,7 +52,8 @@ API (exact signatures)::
     simulate_cutting(plant, geometry, speed_rpm, depth_m, feed_m_per_rev, *, duration_s=None,
                      n_revs=None, controller=None, actuator=None, noise_std=0.0, seed=0,
                      steps_per_rev=None, record_every=None, schedule_fn=None,
-                     schedule_every=None, x0=None, divergence_limit=0.01, progress=None)
+                     schedule_every=None, x0=None, divergence_limit=0.01, depth_scale=None,
+                     progress=None)
         -> CuttingSimResult  (.data xarray Dataset, .summary(), .chatter(), .plot(), .save())
     reference_simulate(...same arguments...) -> dict of full-rate numpy arrays
 

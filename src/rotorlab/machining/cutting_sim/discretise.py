@@ -51,7 +51,7 @@ def step_integrals(Ac: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, n
     return E[:n, :n], E[:n, n:2 * n], E[:n, 2 * n:]
 
 
-def discretise(plant, tables: dict, depth_m: float, dt: float, constant: bool) -> dict:
+def discretise(plant, tables: dict, depth_m: float, dt: float, constant: bool, depth_scale=None) -> dict:
     """Step matrices on the schedule grid and (if periodic) per step angle.
 
     Parameters
@@ -66,12 +66,15 @@ def discretise(plant, tables: dict, depth_m: float, dt: float, constant: bool) -
         Step (s).
     constant : bool
         The geometry is constant: one angle entry instead of ``N``.
+    depth_scale : ndarray of shape (n_s,), optional
+        Width multiplier per grid point (-), default 1.
 
     Returns
     -------
     dict
         ``Phi`` (n_s, n_th, n, n), ``q0``, ``q1`` (n_s, n_th, n), ``Gu`` (n_s, n_th, n, n_u),
-        ``Phi0`` (n_s, n, n), ``Gu0`` (n_s, n, n_u) (out of cut), ``width`` (N,) (m).
+        ``Phi0`` (n_s, n, n), ``Gu0`` (n_s, n, n_u) (out of cut), ``width`` (N,) (m) before the
+        ``depth_scale`` (n_s,) multiplier.
     """
     ns, n, nu = plant.n_s, plant.n, plant.n_u
     width = depth_m * tables["width_scale"] + tables["width_offset"]
@@ -86,20 +89,22 @@ def discretise(plant, tables: dict, depth_m: float, dt: float, constant: bool) -
     Gu = np.empty((ns, nth, n, nu))
     Phi0 = np.empty((ns, n, n))
     Gu0 = np.empty((ns, n, nu))
+    dsc = np.ones(ns) if depth_scale is None else np.asarray(depth_scale, float)
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(1):  # small matrices: threaded BLAS is much slower (NOTES.md)
-        _fill(plant, tables, width, dt, nth, Phi, q0, q1, Gu, Phi0, Gu0)
-    return {"Phi": Phi, "q0": q0, "q1": q1, "Gu": Gu, "Phi0": Phi0, "Gu0": Gu0, "width": width}
+        _fill(plant, tables, width, dt, nth, dsc, Phi, q0, q1, Gu, Phi0, Gu0)
+    return {"Phi": Phi, "q0": q0, "q1": q1, "Gu": Gu, "Phi0": Phi0, "Gu0": Gu0, "width": width,
+            "depth_scale": dsc}
 
 
-def _fill(plant, tables, width, dt, nth, Phi, q0, q1, Gu, Phi0, Gu0):
+def _fill(plant, tables, width, dt, nth, dsc, Phi, q0, q1, Gu, Phi0, Gu0):
     for i in range(plant.n_s):
         A, Bf, Bu, Cd = plant.A[i], plant.Bf[i], plant.Bu[i], plant.Cd[i]
         P, G0, _ = step_integrals(A, dt)
         Phi0[i], Gu0[i] = P, G0 @ Bu
         for j in range(nth):
-            g = width[j] * (Bf @ tables["force_dir"][j])
+            g = dsc[i] * width[j] * (Bf @ tables["force_dir"][j])
             Ac = A - np.outer(g, tables["chip_dir"][j] @ Cd)
             P, G0, G1 = step_integrals(Ac, dt)
             Phi[i, j], q0[i, j], q1[i, j], Gu[i, j] = P, G0 @ g, G1 @ g, G0 @ Bu
@@ -113,7 +118,7 @@ def interpolate_tables(mats: dict, plant, s: float) -> dict:
     dict
         The entries of :func:`discretise` without the grid axis, plus ``Cd``, ``Cy``, ``Ca``.
     """
-    keys = ("Phi", "q0", "q1", "Gu", "Phi0", "Gu0")
+    keys = ("Phi", "q0", "q1", "Gu", "Phi0", "Gu0", "depth_scale")
     out = {k: mats[k][0] for k in keys}
     out.update(Cd=plant.Cd[0], Cy=plant.Cy[0], Ca=plant.Ca[0])
     if plant.n_s == 1:

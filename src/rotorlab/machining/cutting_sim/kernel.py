@@ -22,7 +22,9 @@ FP = ("dt", "div_limit", "k", "i0", "gap", "k_i", "k_x", "f_lim", "i_lim", "v_li
       "a_R", "a_c", "gl_scale")
 REV_COLS = ("p_start", "p_mean", "p_min", "p_max", "h_min", "h_max", "surf_mean", "surf_min",
             "surf_max", "f_act_max", "f_act_rms", "current_max", "voltage_max", "f_cut_max",
-            "sat_fraction")
+            "sat_fraction", "h_fluct_rms")
+#: first per-revolution column of the displacements at the revolution start
+REV_D0 = len(REV_COLS)
 ACC = ("f_act_max", "f_act_sq", "current_max", "current_sq", "voltage_max", "voltage_sq", "n_sat",
        "n_steps", "f_cut_max", "d_max", "n_in_cut", "u_cmd_max")
 #: stop codes
@@ -42,7 +44,7 @@ def kernel():
 
 
 def run_chunk(ip, fp, Phi, q0, q1, Gu, Phi0, Gu0, Cd, Cy, Ca, sidx, swt, sval,
-              chip, fdir, width, fe, Adc, Bdc, Cdc, Ddc, csidx, cswt, glw, noise,
+              chip, fdir, width, fe, dsc, Adc, Bdc, Cdc, Ddc, csidx, cswt, glw, noise,
               x, xc, ring, glbuf, ust, yh, istate, acc, rec, rev):  # pragma: no cover - numba
     """Advance ``ip[1]`` steps from global step ``ip[0]``; returns ``(code, steps_done)``."""
     k0, n_steps, N, m_ctrl, rec_every, se = ip[0], ip[1], ip[2], ip[3], ip[4], ip[5]
@@ -103,6 +105,8 @@ def run_chunk(ip, fp, Phi, q0, q1, Gu, Phi0, Gu0, Cd, Cy, Ca, sidx, swt, sval,
     r_vmax = 0.0
     r_cmax = 0.0
     r_sat = 0.0
+    r_hsq = 0.0
+    wsc = dsc[0]
     for kk in range(n_steps):
         k = k0 + kk
         # ---- schedule: interpolate the step matrices ------------------------------------------
@@ -130,6 +134,7 @@ def run_chunk(ip, fp, Phi, q0, q1, Gu, Phi0, Gu0, Cd, Cy, Ca, sidx, swt, sval,
             w1 = swt[iu] if ns > 1 else 0.0
             i2 = i1 + 1 if ns > 1 else 0
             w0 = 1.0 - w1
+            wsc = w0 * dsc[i1] + w1 * dsc[i2]
             for jt in range(nth):
                 for a in range(n):
                     q0w[jt, a] = w0 * q0[i1, jt, a] + w1 * q0[i2, jt, a]
@@ -277,7 +282,7 @@ def run_chunk(ip, fp, Phi, q0, q1, Gu, Phi0, Gu0, Cd, Cy, Ca, sidx, swt, sval,
             Snew = -p
         fcn = 0.0
         for a in range(nf):
-            fc[a] = width[j] * fdir[j, a] * h
+            fc[a] = wsc * width[j] * fdir[j, a] * h
             fcn += fc[a] * fc[a]
         fcn = math.sqrt(fcn)
         # ---- records (state at the step start) ---------------------------------------------------
@@ -347,11 +352,12 @@ def run_chunk(ip, fp, Phi, q0, q1, Gu, Phi0, Gu0, Cd, Cy, Ca, sidx, swt, sval,
             r_vmax = 0.0
             r_cmax = 0.0
             r_sat = 0.0
+            r_hsq = 0.0
             irv = k // N - first_rev
             if irv < rev.shape[0]:
                 rev[irv, 0] = p
                 for a in range(nd):
-                    rev[irv, 15 + a] = d[a]
+                    rev[irv, 16 + a] = d[a]
         r_psum += p
         r_pmin = min(r_pmin, p)
         r_pmax = max(r_pmax, p)
@@ -366,6 +372,7 @@ def run_chunk(ip, fp, Phi, q0, q1, Gu, Phi0, Gu0, Cd, Cy, Ca, sidx, swt, sval,
         r_vmax = max(r_vmax, vam)
         r_cmax = max(r_cmax, fcn)
         r_sat += sat
+        r_hsq += (h - fej) * (h - fej)
         if j == N - 1:
             irv = k // N - first_rev
             if irv < rev.shape[0]:
@@ -383,6 +390,7 @@ def run_chunk(ip, fp, Phi, q0, q1, Gu, Phi0, Gu0, Cd, Cy, Ca, sidx, swt, sval,
                 rev[irv, 12] = r_vmax
                 rev[irv, 13] = r_cmax
                 rev[irv, 14] = r_sat / N
+                rev[irv, 15] = math.sqrt(r_hsq / N)
         # ---- state update (exact for the in-cut linear dynamics over the step) -------------------
         if incut:
             e0 = fej - S0

@@ -22,7 +22,8 @@ __all__ = ["reference_simulate"]
 
 def reference_simulate(plant, geometry, speed_rpm, depth_m, feed_m_per_rev, *, duration_s=None, n_revs=None,
                        controller=None, actuator=None, noise_std=0.0, seed=0, steps_per_rev=None,
-                       schedule_fn=None, schedule_every=None, x0=None, divergence_limit=0.01) -> dict:
+                       schedule_fn=None, schedule_every=None, x0=None, divergence_limit=0.01,
+                       depth_scale=None) -> dict:
     """Run the model step by step in Python (same arguments as :func:`simulate_cutting`).
 
     Returns
@@ -35,7 +36,7 @@ def reference_simulate(plant, geometry, speed_rpm, depth_m, feed_m_per_rev, *, d
     pr = prepare(plant, geometry, speed_rpm, depth_m, feed_m_per_rev, duration_s=duration_s, n_revs=n_revs,
                  controller=controller, actuator=actuator, noise_std=noise_std, steps_per_rev=steps_per_rev,
                  record_every=1, schedule_fn=schedule_fn, schedule_every=schedule_every, x0=x0,
-                 divergence_limit=divergence_limit)
+                 divergence_limit=divergence_limit, depth_scale=depth_scale)
     N, n_steps, dt, m, se = pr["N"], pr["n_steps"], pr["dt"], pr["m_ctrl"], pr["schedule_every"]
     tb, mats, fe = pr["tables"], pr["mats"], pr["fe"]
     width = mats["width"]
@@ -141,7 +142,7 @@ def reference_simulate(plant, geometry, speed_rpm, depth_m, feed_m_per_rev, *, d
             S_hist[k] = S_del0 - fe[j]
         for key, val in (("time_s", k * dt), ("d_m", d), ("p_m", p), ("h_m", h), ("surface_error_m", -S_hist[k]),
                          ("u_cmd_n", u_cmd.copy()), ("current_a", amps), ("voltage_v", volt), ("f_act_n", f_act), ("gap_m", g),
-                         ("f_cut_n", width[j] * tb["force_dir"][j] * h)):
+                         ("f_cut_n", M["depth_scale"] * width[j] * tb["force_dir"][j] * h)):
             out[key].append(val)
         if in_cut:
             x = (M["Phi"][jj] @ x + M["q0"][jj] * (fe[j] - S_del0) + M["q1"][jj] * (S_del0 - S_del1)

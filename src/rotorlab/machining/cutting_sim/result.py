@@ -46,7 +46,7 @@ def build_result(pr, rec, rev, acc, code, done, seed) -> CuttingSimResult:
     })
     for i, name in enumerate(K.REV_COLS):
         vars_[f"rev_{name}"] = (("rev",), rev[:, i])
-    vars_["rev_d_start_m"] = (("rev", "edge"), rev[:, 15:15 + nd], {"units": "m"})
+    vars_["rev_d_start_m"] = (("rev", "edge"), rev[:, K.REV_D0:K.REV_D0 + nd], {"units": "m"})
     a = pr["act"]
     act = pr["actuator"]
     ctrl = pr["controller"]
@@ -112,7 +112,8 @@ class CuttingSimResult(Result):
     ``surface_error_m`` (m), ``s``; over ``rev``: ``rev_<name>`` for the per-revolution columns
     (``p_start``, ``p_min``, ``p_max``, ``h_min``, ``h_max``, ``surf_mean``, ``surf_min``,
     ``surf_max``, ``f_act_max``, ``f_act_rms``, ``current_max``, ``voltage_max``, ``f_cut_max``,
-    ``sat_fraction``) and ``rev_d_start_m``. Peaks and RMS in ``attrs`` cover every step.
+    ``sat_fraction``, ``h_fluct_rms``: RMS of the chip-thickness fluctuation ``h - feed``) and
+    ``rev_d_start_m``. Peaks and RMS in ``attrs`` cover every step.
     """
 
     @property

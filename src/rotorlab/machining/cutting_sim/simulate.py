@@ -50,7 +50,7 @@ def _steps_per_rev(steps_per_rev, T, controller):
 
 def prepare(plant, geometry, speed_rpm, depth_m, feed_m_per_rev, *, duration_s=None, n_revs=None,
             controller=None, actuator=None, noise_std=0.0, steps_per_rev=None, record_every=None,
-            schedule_fn=None, schedule_every=None, x0=None, divergence_limit=0.01) -> dict:
+            schedule_fn=None, schedule_every=None, x0=None, divergence_limit=0.01, depth_scale=None) -> dict:
     """Validate the inputs and build everything the step loop needs (shared with the reference loop).
 
     Returns
@@ -144,7 +144,14 @@ def prepare(plant, geometry, speed_rpm, depth_m, feed_m_per_rev, *, duration_s=N
     div = _num("divergence_limit", divergence_limit, "m")
     tables = geometry.on_steps(N)
     constant = geometry.is_constant
-    mats = discretise(plant, tables, depth, dt, constant)
+    if depth_scale is not None:
+        ds = np.asarray(depth_scale, float)
+        if plant.n_s == 1 or ds.shape != (plant.n_s,) or not np.all(np.isfinite(ds)) or np.any(ds < 0):
+            raise ParameterError(message("The 'depth_scale'", f"{plant.n_s} finite numbers >= 0 on the plant's "
+                                         "s_grid (a scheduled plant)", np.shape(depth_scale),
+                                         "give one width multiplier per grid point, e.g. 0 where there is no stock."))
+        depth_scale = ds
+    mats = discretise(plant, tables, depth, dt, constant, depth_scale)
     act = dict(mode=0, inv_gap=0, stiff=0, k=1.0, i0=0.0, gap=1.0, k_i=math.inf, k_x=0.0, f_lim=math.inf,
                i_lim=math.inf, v_lim=math.inf, R=0.0, L=0.0, Ka=0.0, a_R=1.0, a_c=1.0)
     if actuator is not None:
@@ -187,7 +194,7 @@ def simulate_cutting(plant: CuttingPlant, geometry: ProcessGeometry, speed_rpm: 
                      controller: SampledController | None = None, actuator: ActuatorLoop | None = None,
                      noise_std=0.0, seed: int | None = 0, steps_per_rev: int | None = None,
                      record_every: int | None = None, schedule_fn=None, schedule_every: int | None = None,
-                     x0=None, divergence_limit: float = 0.01,
+                     x0=None, divergence_limit: float = 0.01, depth_scale=None,
                      progress: Callable[[float], None] | bool | None = None):
     """Simulate regenerative cutting with a sampled controller and an actuator in the loop.
 
@@ -229,6 +236,9 @@ def simulate_cutting(plant: CuttingPlant, geometry: ProcessGeometry, speed_rpm: 
         Initial plant state.
     divergence_limit : float
         |d| (m) beyond which the run stops and is flagged as diverged.
+    depth_scale : array_like of shape (n_s,), optional
+        Width multiplier on the plant's ``s_grid`` (-): ``b = depth_scale(s) (depth width_scale
+        + width_offset)``, interpolated like the step matrices (e.g. 0 where there is no stock).
     progress : callable or bool, optional
         Called with the completed fraction after each chunk (``True`` prints it).
 
@@ -247,7 +257,7 @@ def simulate_cutting(plant: CuttingPlant, geometry: ProcessGeometry, speed_rpm: 
     pr = prepare(plant, geometry, speed_rpm, depth_m, feed_m_per_rev, duration_s=duration_s, n_revs=n_revs,
                  controller=controller, actuator=actuator, noise_std=noise_std, steps_per_rev=steps_per_rev,
                  record_every=record_every, schedule_fn=schedule_fn, schedule_every=schedule_every, x0=x0,
-                 divergence_limit=divergence_limit)
+                 divergence_limit=divergence_limit, depth_scale=depth_scale)
     kern = K.kernel()
     N, n_steps, m, re_, se = pr["N"], pr["n_steps"], pr["m_ctrl"], pr["record_every"], pr["schedule_every"]
     p, mats, a, tb = pr["plant"], pr["mats"], pr["act"], pr["tables"]
@@ -296,14 +306,14 @@ def simulate_cutting(plant: CuttingPlant, geometry: ProcessGeometry, speed_rpm: 
             if c is not None and c.n_s > 1:
                 csidx, cswt = schedule_index(c.s_grid, sval)
         rec = np.full((n_rec, ncol), np.nan)
-        rev = np.full((_ceil_div(n, N), 15 + nd), np.nan)
+        rev = np.full((_ceil_div(n, N), K.REV_D0 + nd), np.nan)
         ip = np.array([k0, n, N, m, re_, se, int(not pr["constant"]), int(pr["geometry"].contact == "fly_over"),
                        a["mode"], a["inv_gap"], a["stiff"], int(pr["scheduled"]), first_sample, first_sched, k0 // N,
                        int(c is not None), int(fr is not None), 0 if fr is None else fr.input_index,
                        0 if fr is None else fr.output_index, glw.size - 1], np.int64)
         args = (ip, fp, mats["Phi"], mats["q0"], mats["q1"], mats["Gu"], mats["Phi0"], mats["Gu0"],
                 p.Cd, p.Cy, p.Ca, sidx, swt, sval, tb["chip_dir"], tb["force_dir"], mats["width"],
-                pr["fe"], Adc, Bdc, Cdc, Ddc, csidx, cswt, glw, noise, x, xc, ring, glbuf, ust, yh, istate, acc, rec, rev)
+                pr["fe"], mats["depth_scale"], Adc, Bdc, Cdc, Ddc, csidx, cswt, glw, noise, x, xc, ring, glbuf, ust, yh, istate, acc, rec, rev)
         # one array layout (C-contiguous, writeable) -> one compiled signature, cached on disk
         code, done = kern(*(v if (v.flags.c_contiguous and v.flags.writeable) else np.require(
             v, v.dtype, ["C", "W", "A"]) for v in args))
