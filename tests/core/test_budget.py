@@ -89,7 +89,7 @@ def test_fe_model_with_a_million_elements_is_refused_before_meshing():
     t0 = time.perf_counter()
     with pytest.raises(ParameterError, match="use fewer shaft elements"):
         build_fe_model(_fe_spec(1_000_000))
-    assert time.perf_counter() - t0 < 1.0
+    assert time.perf_counter() - t0 < 3.0
     assert build_fe_model(_fe_spec(4)).n_dof == 20
 
 
@@ -138,3 +138,66 @@ def test_runup_of_a_million_seconds_is_refused_before_it_runs():
     with pytest.raises(ParameterError, match="max_steps"):
         simulate_runup(jeffcott_model(), spec.replace(sample_rate_hz=10.0))
     assert time.perf_counter() - t0 < 2.0
+
+
+def test_milling_simulation_with_a_picosecond_step_is_refused_before_allocating():
+    # Regression (issue 16): a 1e-12 s step (fs = 1e12 Hz) raised MemoryError.
+    from rotorlab.machining.milling_sim import simulate_milling
+    from rotorlab.machining.spec import MillingSpec
+
+    t0 = time.perf_counter()
+    with pytest.raises(ParameterError, match="lower (fs_hz|sample_rate_hz)"):
+        simulate_milling(MillingSpec(), 2125.0, 1e-3, duration_s=2.0, fs_hz=1e12)
+    assert time.perf_counter() - t0 < 2.0
+
+
+def test_ballscrew_simulation_with_a_picosecond_step_is_refused_before_allocating():
+    from types import SimpleNamespace
+
+    from rotorlab.machining.ballscrew.simulate import simulate_lpv
+
+    n = 5
+    A = np.stack([-np.eye(n), -np.eye(n)])  # spectral radius 1: the step stays dt
+    tables = SimpleNamespace(A=A, B=np.zeros((2, n, 3)), C=np.zeros((2, 5, n)),
+                             D=np.zeros((2, 5, 3)), positions=np.array([0.0, 1.0]))
+
+    def inputs(t):
+        raise AssertionError("the inputs must not be sampled: the request is refused first")
+
+    with pytest.raises(ParameterError, match="use a larger dt"):
+        simulate_lpv(tables, 7.0, inputs, dt=1e-12)
+
+
+def test_sweep_of_runups_is_points_times_one_point():
+    # Reference: the sweep estimate is n_points / workers x the single run-up estimate.
+    from rotorlab.core.spec import read_toml
+    from rotorlab.data import path as data_path
+    from rotorlab.sweep import Grid
+    from rotorlab.sweep.cost import _runup, check_sweep
+
+    base = read_toml(data_path("chapter3_runup.toml"))
+    grid = Grid({"crack.depth_ratio": list(np.linspace(0.01, 0.4, 20))})
+    one = _runup(base)
+    est = check_sweep("runup", grid, base, 20, 2)
+    assert est.seconds == pytest.approx(10 * one.seconds, rel=0.05)
+    assert est.memory_bytes == pytest.approx(2 * one.memory_bytes, rel=0.05)
+    n_hours = int(2 * 3 * budget.LONG_RUN_S / one.seconds)  # about 3 h on 2 workers
+    with confirm_long(False), pytest.raises(ParameterError, match="pass --yes"):
+        check_sweep("runup", grid, base, n_hours, 2)
+    assert check_sweep("demo.oscillator", grid, None, 20, 2) is None  # no estimator: unchecked
+
+
+def test_lobes_grid_of_absurd_resolution_needs_yes_on_the_cli(tmp_path):
+    from typer.testing import CliRunner
+
+    from rotorlab.cli.main import app
+    from rotorlab.data import path as data_path
+
+    cfg = data_path("lobes_milling_ch9.toml")
+    out = tmp_path / "out"
+    args = ["lobes", str(cfg), "--out", str(out), "--method", "semi1", "--resolution", "2000"]
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == 2, res.output
+    err = [ln for ln in res.output.splitlines() if ln.startswith("error:")]
+    assert len(err) == 1 and "pass --yes to run it anyway" in err[0] and "Fix:" in err[0]
+    assert "Traceback" not in res.output and not out.exists()

@@ -110,26 +110,43 @@ _LONG_RUNUP = textwrap.dedent("""
 @pytest.mark.slow
 def test_ctrl_c_during_runup_exits_130_without_crash(tmp_path):
     # Regression (issue 16): SIGINT a few seconds into the compiled kernel segfaulted (-11).
+    import threading
+
     cfg = tmp_path / "long.toml"
     cfg.write_text(_LONG_RUNUP, encoding="utf-8")
     out = tmp_path / "out"
     env = dict(os.environ, MPLBACKEND="Agg", OMP_NUM_THREADS="1")
-    # as in a terminal: SIGINT raises KeyboardInterrupt (a non-interactive shell may ignore it)
+    # as in a terminal: SIGINT raises KeyboardInterrupt (a non-interactive shell may ignore
+    # it); the rotorlab log on stderr says when the integration starts
     code = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+            "from rotorlab.core.progress import setup_logging; setup_logging(); "
             "from rotorlab.cli.main import app; sys.argv = ['rotorlab'] + sys.argv[1:]; app()")
     p = subprocess.Popen([sys.executable, "-c", code, "runup", str(cfg), "--out", str(out)],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
-    # wait until the integration runs (past imports, compilation and the static state)
-    time.sleep(float(os.environ.get("ROTORLAB_TEST_SIGINT_DELAY", "8")))
-    assert p.poll() is None, p.communicate()
+    lines: list[str] = []
+    started = threading.Event()
+
+    def read():
+        for ln in p.stderr:
+            lines.append(ln)
+            if "integrating" in ln:
+                started.set()
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    assert started.wait(timeout=120), "".join(lines)
+    time.sleep(2.0)  # well inside the compiled kernel (the run takes minutes)
+    assert p.poll() is None, "".join(lines)
     t0 = time.perf_counter()
     p.send_signal(signal.SIGINT)
-    stdout, stderr = p.communicate(timeout=30)
+    p.wait(timeout=60)
     latency = time.perf_counter() - t0
+    reader.join(timeout=10)
+    stderr = "".join(lines)
     assert p.returncode == 130, (p.returncode, stderr[-2000:])
     assert "Segmentation fault" not in stderr and "core dumped" not in stderr
     assert "Traceback" not in stderr
-    lines = [ln for ln in stderr.splitlines() if ln.startswith("error:")]
-    assert lines == ["error: interrupted; nothing was written."]
+    errors = [ln for ln in stderr.splitlines() if ln.startswith("error:")]
+    assert errors == ["error: interrupted; nothing was written."]
     assert not out.exists()
-    assert latency < 5.0  # pieces of ~0.2 s: the interrupt is noticed quickly
+    assert latency < 10.0  # pieces of ~0.2 s: noticed at once (exit includes shutdown)

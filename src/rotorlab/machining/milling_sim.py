@@ -317,10 +317,13 @@ def simulate_milling(spec: MillingSpec, speed_rpm: float, depth_m: float, *,
     zy = spec.damping_ratio if spec.damping_ratio_y is None else spec.damping_ratio_y
     my = spec.modal_mass_y or spec.modal_mass
     out = np.zeros((n_steps + 1, 6))
-    last = kern(n_steps, n_tau, int(spec.n_teeth), dt, tab, float(depth_m), float(feed_per_tooth_m),
-                2 * np.pi * spec.frequency_hz, spec.damping_ratio, spec.modal_mass,
-                2 * np.pi * fy, zy, my, CONTACTS.index(contact),
-                np.asarray(initial_state, float), out)
+    from rotorlab.core.interrupt import deferred_sigint
+
+    with deferred_sigint():  # a Ctrl-C is raised after the compiled loop, not inside it
+        last = kern(n_steps, n_tau, int(spec.n_teeth), dt, tab, float(depth_m),
+                    float(feed_per_tooth_m), 2 * np.pi * spec.frequency_hz, spec.damping_ratio,
+                    spec.modal_mass, 2 * np.pi * fy, zy, my, CONTACTS.index(contact),
+                    np.asarray(initial_state, float), out)
     if last < n_steps or not np.all(np.isfinite(out)):
         raise UnstableError(message(
             "The milling simulation", "bounded tool displacements (< 1 m)",

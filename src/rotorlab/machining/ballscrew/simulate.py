@@ -217,8 +217,11 @@ def simulate_lpv(tables: LpvTables, t_end: float, inputs, x0=None, dt: float = 1
         x0[0] = x0[1] = W[0, 0]
     if _RUN is None:
         _RUN = _kernel()
-    Y, ok = _RUN(tables.A, tables.B, tables.C, tables.D, tables.positions,
-                 np.asarray(x0, float), W, h, n_steps, every, limit)
+    from rotorlab.core.interrupt import deferred_sigint
+
+    with deferred_sigint():  # a Ctrl-C is raised after the compiled loop, not inside it
+        Y, ok = _RUN(tables.A, tables.B, tables.C, tables.D, tables.positions,
+                     np.asarray(x0, float), W, h, n_steps, every, limit)
     t = np.arange(Y.shape[0]) * every * h
     return t, Y, bool(ok)
 

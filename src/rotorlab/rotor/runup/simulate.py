@@ -14,6 +14,7 @@ optional ``control_force``; with a rub also ``velocity`` and ``rub_normal_force`
 
 from __future__ import annotations
 
+import logging
 import time as _time
 from dataclasses import dataclass
 from typing import Annotated, Literal
@@ -42,6 +43,8 @@ from rotorlab.rotor.runup.profile import (
     profile_tables,
     time_to_final_speed,
 )
+
+_log = logging.getLogger(__name__)
 
 __all__ = ["RunupSpec", "FeedbackControllerSpec", "ExternalForce", "RunupResult", "simulate_runup"]
 
@@ -471,8 +474,8 @@ def simulate_runup(model, spec: RunupSpec, *, bearing: BallBearingSpec | None = 
     n_balls = int(parts["b_i"][:, 4].sum()) if "b_i" in parts else 0
     n_sel_guess = 2 * len(spec.output_stations or model.stations) * (2 if rubs else 1) + (
         0 if controller is None else len(controller.sensors) + len(controller.A))
-    estimate_runup(model, spec, n_sel_guess, n_balls=n_balls,
-                   what=f"The run-up of '{model.name}' ({spec.end_time:g} s simulated)")
+    est = estimate_runup(model, spec, n_sel_guess, n_balls=n_balls,
+                         what=f"The run-up of '{model.name}' ({spec.end_time:g} s simulated)")
     gravity = np.asarray(model.gravity, float) if spec.gravity else np.zeros(n)
     tabs = profile_tables(spec.profile)
     P = _k.pack(np.asarray(model.M, float), C, np.asarray(model.G, float),
@@ -522,6 +525,10 @@ def simulate_runup(model, spec: RunupSpec, *, bearing: BallBearingSpec | None = 
                    bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s simulated [{elapsed}<{remaining}]")
     # the compiled loop runs in pieces of ~0.2 s: Ctrl-C is noticed between pieces and raised
     # from Python (a KeyboardInterrupt inside the kernel can crash the interpreter)
+    from rotorlab.core.budget import format_seconds
+
+    _log.info("run-up of '%s': integrating %g s (estimated %s)", model.name, t_end,
+              format_seconds(est.seconds))
     with deferred_sigint() as flag:
         def _between(t, n_accepted):
             flag.check()
