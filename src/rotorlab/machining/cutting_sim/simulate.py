@@ -286,45 +286,50 @@ def simulate_cutting(plant: CuttingPlant, geometry: ProcessGeometry, speed_rpm: 
     chunk = max(1, _CHUNK_STEPS // N) * N
     recs, revs = [], []
     code, done = K.OK, 0
-    k0 = 0
-    while k0 < n_steps:
-        n = min(chunk, n_steps - k0)
-        k1 = k0 + n
-        n_rec = _ceil_div(k1, re_) - _ceil_div(k0, re_)
-        first_sample = _ceil_div(k0, m)
-        n_samp = _ceil_div(k1, m) - first_sample
-        noise = rng.standard_normal((n_samp, ny)) * pr["noise_std"] if (c is not None and ny) \
-            else np.zeros((max(n_samp, 1), ny))
-        first_sched, sval = 0, np.zeros(1)
-        sidx, swt, csidx, cswt = np.zeros(1, np.int64), np.zeros(1), np.zeros(1, np.int64), np.zeros(1)
-        if pr["scheduled"]:
-            first_sched = k0 // se
-            ku = np.arange(first_sched, (k1 - 1) // se + 1) * se
-            sval = schedule_values(pr, ku * pr["dt"])
-            if p.n_s > 1:
-                sidx, swt = schedule_index(p.s_grid, sval)
-            if c is not None and c.n_s > 1:
-                csidx, cswt = schedule_index(c.s_grid, sval)
-        rec = np.full((n_rec, ncol), np.nan)
-        rev = np.full((_ceil_div(n, N), K.REV_D0 + nd), np.nan)
-        ip = np.array([k0, n, N, m, re_, se, int(not pr["constant"]), int(pr["geometry"].contact == "fly_over"),
-                       a["mode"], a["inv_gap"], a["stiff"], int(pr["scheduled"]), first_sample, first_sched, k0 // N,
-                       int(c is not None), int(fr is not None), 0 if fr is None else fr.input_index,
-                       0 if fr is None else fr.output_index, glw.size - 1], np.int64)
-        args = (ip, fp, mats["Phi"], mats["q0"], mats["q1"], mats["Gu"], mats["Phi0"], mats["Gu0"],
-                p.Cd, p.Cy, p.Ca, sidx, swt, sval, tb["chip_dir"], tb["force_dir"], mats["width"],
-                pr["fe"], mats["depth_scale"], Adc, Bdc, Cdc, Ddc, csidx, cswt, glw, noise, x, xc, ring, glbuf, ust, yh, istate, acc, rec, rev)
-        # one array layout (C-contiguous, writeable) -> one compiled signature, cached on disk
-        code, done = kern(*(v if (v.flags.c_contiguous and v.flags.writeable) else np.require(
-            v, v.dtype, ["C", "W", "A"]) for v in args))
-        recs.append(rec)
-        revs.append(rev)
-        if progress:
-            frac = (k0 + done) / n_steps
-            progress(frac) if callable(progress) else print(f"cutting simulation: {100 * frac:.0f} %")
-        if code != K.OK:
-            done = k0 + done
-            break
-        done = k1
-        k0 = k1
+    from rotorlab.core.interrupt import deferred_sigint
+
+    with deferred_sigint() as flag:  # Ctrl-C is raised between chunks, never inside the kernel
+        k0 = 0
+        while k0 < n_steps:
+            n = min(chunk, n_steps - k0)
+            k1 = k0 + n
+            n_rec = _ceil_div(k1, re_) - _ceil_div(k0, re_)
+            first_sample = _ceil_div(k0, m)
+            n_samp = _ceil_div(k1, m) - first_sample
+            noise = rng.standard_normal((n_samp, ny)) * pr["noise_std"] if (c is not None and ny) \
+                else np.zeros((max(n_samp, 1), ny))
+            first_sched, sval = 0, np.zeros(1)
+            sidx, swt, csidx, cswt = np.zeros(1, np.int64), np.zeros(1), np.zeros(1, np.int64), np.zeros(1)
+            if pr["scheduled"]:
+                first_sched = k0 // se
+                ku = np.arange(first_sched, (k1 - 1) // se + 1) * se
+                sval = schedule_values(pr, ku * pr["dt"])
+                if p.n_s > 1:
+                    sidx, swt = schedule_index(p.s_grid, sval)
+                if c is not None and c.n_s > 1:
+                    csidx, cswt = schedule_index(c.s_grid, sval)
+            rec = np.full((n_rec, ncol), np.nan)
+            rev = np.full((_ceil_div(n, N), K.REV_D0 + nd), np.nan)
+            ip = np.array([k0, n, N, m, re_, se, int(not pr["constant"]), int(pr["geometry"].contact == "fly_over"),
+                           a["mode"], a["inv_gap"], a["stiff"], int(pr["scheduled"]), first_sample, first_sched, k0 // N,
+                           int(c is not None), int(fr is not None), 0 if fr is None else fr.input_index,
+                           0 if fr is None else fr.output_index, glw.size - 1], np.int64)
+            args = (ip, fp, mats["Phi"], mats["q0"], mats["q1"], mats["Gu"], mats["Phi0"], mats["Gu0"],
+                    p.Cd, p.Cy, p.Ca, sidx, swt, sval, tb["chip_dir"], tb["force_dir"], mats["width"],
+                    pr["fe"], mats["depth_scale"], Adc, Bdc, Cdc, Ddc, csidx, cswt, glw, noise, x, xc, ring,
+                    glbuf, ust, yh, istate, acc, rec, rev)
+            # one array layout (C-contiguous, writeable) -> one compiled signature, cached on disk
+            code, done = kern(*(v if (v.flags.c_contiguous and v.flags.writeable) else np.require(
+                v, v.dtype, ["C", "W", "A"]) for v in args))
+            recs.append(rec)
+            revs.append(rev)
+            if progress:
+                frac = (k0 + done) / n_steps
+                progress(frac) if callable(progress) else print(f"cutting simulation: {100 * frac:.0f} %")
+            if code != K.OK:
+                done = k0 + done
+                break
+            done = k1
+            k0 = k1
+            flag.check()
     return build_result(pr, np.concatenate(recs), np.concatenate(revs), acc, int(code), int(done), seed)
