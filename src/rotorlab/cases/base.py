@@ -20,6 +20,7 @@ CHAPTERS: dict[str, str] = {
     "chapter6": "rotorlab.cases.chapter6:run",
     "diagnosis": "rotorlab.cases.diagnosis_ch3:run",
     "machining": "rotorlab.cases.machining:run",
+    "chapter7": "rotorlab.cases.chapter7:run",
     "chapter8": "rotorlab.cases.chapter8:run",
     "chapter9": "rotorlab.cases.chapter9:run",
 }

@@ -79,6 +79,7 @@ COMMAND_MODULES = [
     "rotorlab.cli.avc",
     "rotorlab.cli.diagnose",
     "rotorlab.cli.ballscrew",
+    "rotorlab.cli.turning",
     "rotorlab.cli.chatter",
     "rotorlab.cli.boring",
     "rotorlab.cli.reproduce",

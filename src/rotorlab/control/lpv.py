@@ -308,8 +308,10 @@ class PolytopicOFResult:
         -------
         dict
             ``P_min_eig`` (> 0 required), ``brl_max_eig`` (largest over the vertices of the
-            largest eigenvalue normalised by ``||P||``; < 0 required), ``region_max_eig``
-            (same for the disk; None without a bound), ``ok`` (bool).
+            largest eigenvalue; < 0 required), ``region_max_eig`` (same for the disk; None
+            without a bound), ``ok`` (bool). The matrices are first brought to unit diagonal
+            by diagonal congruences (which preserve definiteness), so the numbers are
+            relative margins independent of the state units.
         """
         if self.X is None or self.vertices is None:
             raise ParameterError(message("check_certificate()", "a result holding X, Y and the vertices",
@@ -323,8 +325,11 @@ class PolytopicOFResult:
         Pi2 = np.block([[In, Y], [np.zeros((n, n)), N.T]])
         P = np.linalg.solve(Pi1.T, Pi2.T).T
         P = 0.5 * (P + P.T)
-        pn = np.linalg.norm(P, 2)
-        out = {"P_min_eig": float(np.linalg.eigvalsh(P).min() / pn), "brl_max_eig": -np.inf,
+        # Jacobi (diagonal) congruence: definiteness is unchanged, and the eigenvalues become
+        # comparable across states of very different units (m next to N)
+        dj = 1.0 / np.sqrt(np.maximum(np.abs(np.diag(P)), 1e-300))
+        Ps = dj[:, None] * P * dj[None, :]
+        out = {"P_min_eig": float(np.linalg.eigvalsh(Ps).min()), "brl_max_eig": -np.inf,
                "region_max_eig": None if self.pole_bound is None else -np.inf}
         for G, K in zip(self.vertices, self.vertex_controllers, strict=True):
             cl = lti.closed_loop(G, K, self.nmeas, self.ncon)
@@ -333,13 +338,17 @@ class PolytopicOFResult:
             g = self.gamma
             Lm = np.block([[A.T @ P + P @ A, P @ B, C.T], [B.T @ P, -g * np.eye(nw), D.T],
                            [C, D, -g * np.eye(nz)]])
-            sc = max(pn * np.linalg.norm(A, 2), 1.0)
-            out["brl_max_eig"] = max(out["brl_max_eig"], float(np.linalg.eigvalsh(0.5 * (Lm + Lm.T)).max() / sc))
+            dl = np.concatenate([dj, np.ones(nw + nz)])
+            Lm = dl[:, None] * (0.5 * (Lm + Lm.T)) * dl[None, :]
+            dg = np.sqrt(np.maximum(np.abs(np.diag(Lm)), 1e-300))
+            Lm = Lm / dg[:, None] / dg[None, :]          # diagonal congruence: unit |diagonal|
+            out["brl_max_eig"] = max(out["brl_max_eig"], float(np.linalg.eigvalsh(Lm).max()))
             if self.pole_bound is not None:
                 r = self.pole_bound
                 R = np.block([[-r * P, P @ A], [A.T @ P, -r * P]])
-                out["region_max_eig"] = max(out["region_max_eig"],
-                                            float(np.linalg.eigvalsh(0.5 * (R + R.T)).max() / (r * pn)))
+                dr = np.concatenate([dj, dj])
+                R = dr[:, None] * (0.5 * (R + R.T)) * dr[None, :] / r
+                out["region_max_eig"] = max(out["region_max_eig"], float(np.linalg.eigvalsh(R).max()))
         out["ok"] = bool(out["P_min_eig"] > 0 and out["brl_max_eig"] < 0
                          and (out["region_max_eig"] is None or out["region_max_eig"] < 0))
         return out
@@ -551,7 +560,8 @@ def polytopic_output_feedback(vertices, nmeas: int, ncon: int, factor: float = 1
     g = cp.Variable(nonneg=True)
     In = np.eye(n)
 
-    def lmis(gam, bound=None):
+    def lmis(gam, bound=None, strict=None):
+        st = eps if strict is None else strict
         Pxy = cp.bmat([[X, In], [In, Y]])
         cons = [Pxy >> (condition if bound is not None else eps) * np.eye(2 * n)]
         for q, (Ah, Bh, Ch, Dh) in zip(sparts, hat, strict=True):
@@ -565,11 +575,11 @@ def polytopic_output_feedback(vertices, nmeas: int, ncon: int, factor: float = 1
                  (D11 + D12 @ Dh @ D21).T],
                 [C1 @ X + D12 @ Ch, C1 + D12 @ Dh @ C2, D11 + D12 @ Dh @ D21, -gam * np.eye(nz)],
             ])
-            cons.append((L + L.T) / 2 << -eps * np.eye(2 * n + nw + nz))
+            cons.append((L + L.T) / 2 << -st * np.eye(2 * n + nw + nz))
             if rb is not None:
                 Mh = cp.bmat([[A @ X + B2 @ Ch, A + B2 @ Dh @ C2], [Ah, Y @ A + Bh @ C2]])
                 R = cp.bmat([[-rb * Pxy, Mh], [Mh.T, -rb * Pxy]])
-                cons.append((R + R.T) / 2 << -eps * np.eye(4 * n))
+                cons.append((R + R.T) / 2 << -st * np.eye(4 * n))
         if bound is not None:
             cons += [X << bound * In, Y << bound * In]
         return cons
@@ -602,7 +612,8 @@ def polytopic_output_feedback(vertices, nmeas: int, ncon: int, factor: float = 1
     # conditioning stage at gamma = factor * gamma_opt; relax the margin if the solver stalls
     ok2, cond_used = False, condition
     for cond_used in (condition, condition * 1e-2, eps):
-        cons = lmis(gam, bound=t)
+        # a margin of 1e-3 gamma keeps the certificate strictly feasible (checkable in floats)
+        cons = lmis(gam, bound=t, strict=max(eps, 1e-3 * gam * (factor - 1.0)))
         cons[0] = cp.bmat([[X, In], [In, Y]]) >> cond_used * np.eye(2 * n)
         ok2 = solve(cp.Problem(cp.Minimize(t), cons), strict=False)
         if ok2:

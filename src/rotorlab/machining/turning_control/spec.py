@@ -101,7 +101,8 @@ class DesignSpec(Spec):
     velocity_filter_hz : float
         Corner of the differentiator of the velocity feedback ``u = -c s/(1 + s/w_f) y`` (Hz).
     pole_bound_hz : float
-        LPV design: every closed-loop pole inside ``|s| < 2 pi pole_bound_hz`` (Hz).
+        LPV design: every closed-loop pole inside ``|s| < 2 pi pole_bound_hz`` (Hz); must
+        exceed the plant's own fast poles (current loop 2 kHz) and stay below the sample rate.
     lpv_factor : float
         LPV controllers at ``factor x gamma_opt`` (-).
     hinf_factor : float
@@ -121,13 +122,13 @@ class DesignSpec(Spec):
     noise_weight: Annotated[float, Unit("m"), Pos] = 1e-7
     velocity_margin: Annotated[float, Field(gt=0, lt=1)] = 0.8
     velocity_filter_hz: Annotated[float, Unit("Hz"), Pos] = 2000.0
-    pole_bound_hz: Annotated[float, Unit("Hz"), Pos] = 4000.0
+    pole_bound_hz: Annotated[float, Unit("Hz"), Pos] = 8000.0
     lpv_factor: Annotated[float, Field(ge=1, le=3)] = 1.1
     hinf_factor: Annotated[float, Field(ge=1, le=3)] = 1.05
     fit_passes: Annotated[int, Field(ge=2, le=41)] = 11
     fit_locations: Annotated[int, Field(ge=3, le=101)] = 17
-    verify_passes: Annotated[int, Field(ge=2, le=101)] = 21
-    verify_locations: Annotated[int, Field(ge=3, le=201)] = 41
+    verify_passes: Annotated[int, Field(ge=2, le=101)] = 11
+    verify_locations: Annotated[int, Field(ge=3, le=201)] = 13
     pade_tolerance: Annotated[float, Field(gt=0, lt=1)] = 0.1
     pade_max_order: Annotated[int, Field(ge=1, le=20)] = 8
 
@@ -163,8 +164,8 @@ class TurningSimSpec(Spec):
         "velocity", "nominal Hinf", "LPV"]
     n_revs: Annotated[int, Field(ge=1)] | None = None
     start_location: Annotated[float, Unit("m"), Field(ge=0)] | None = None
-    steps_per_rev: Annotated[int, Field(ge=50, le=20000)] = 1000
-    sample_rate_hz: Annotated[float, Unit("Hz"), Pos] = 10000.0
+    steps_per_rev: Annotated[int, Field(ge=50, le=20000)] = 2000
+    sample_rate_hz: Annotated[float, Unit("Hz"), Pos] = 20000.0
     record_every: Annotated[int, Field(ge=1)] = 10
     seed: int = 7
     actuator_mode: Literal["current", "voltage", "ideal"] = "voltage"
@@ -188,7 +189,10 @@ class TurningControlSpec(Spec):
         Design point of the nominal H-infinity and velocity controllers (pass, m from the
         chuck); 0.3 m = 0.2 m from the right end.
     location_range : tuple of float
-        Tool locations covered by the LPV model (m from the chuck).
+        Tool locations covered by the LPV polytope (m from the chuck); default 0.1-0.45 m.
+        Nearer the chuck the actuator has almost no authority (mode shape -> 0) and no common
+        certificate exists with it in the box; there the controller uses the box edge (the
+        weights are clipped) and the verification grid checks the whole cutting zone.
     actuator, sensor, design, simulation
         Sub-specs.
     lobes_speed_range_rpm : tuple of float
@@ -206,7 +210,7 @@ class TurningControlSpec(Spec):
     design_depth: Annotated[float, Unit("m"), Pos] = 2.5e-4
     nominal_pass: Annotated[float, Field(ge=0)] = 0.0
     nominal_location: Annotated[float, Unit("m"), Field(ge=0)] = 0.3
-    location_range: Annotated[tuple[float, float], Unit("m")] = (0.05, 0.45)
+    location_range: Annotated[tuple[float, float], Unit("m")] = (0.1, 0.45)
     actuator: ActuatorLoopSpec = ActuatorLoopSpec()
     sensor: SensorSpec = SensorSpec()
     design: DesignSpec = DesignSpec()

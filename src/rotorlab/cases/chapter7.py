@@ -1,0 +1,234 @@
+"""Chapter 7 of the thesis: active chatter control in turning of a flexible stepped shaft.
+
+Runs :func:`rotorlab.machining.turning_control.study.run_turning_study` on the bundled
+``turning_chapter7.toml`` and sets the measured figures beside the thesis's (sec. 7.5); the
+thesis values come from ``thesis_figures.toml`` and fill only the "thesis" column.
+
+Engineering choices where the thesis is silent (see the module docstrings of
+:mod:`rotorlab.machining.turning_control`):
+
+* shaft damping ratio 0.02, chuck clamped / tailstock pinned, steel E 210 GPa; Kn = 1544e6
+  N/m^2 (chapter 8's value; chapter 7 prints 544e6) -- the open-loop critical depth scales
+  with the damping ratio and inversely with the cutting stiffness;
+* coil R 2 ohm, L = mu0 n^2 A / (2 gap) = 10.5 mH, current limit 3 A (= bias), voltage limit
+  100 V, 2 kHz current loop, 5 kHz eddy-current probe with 0.2 um noise, 20 kHz controller;
+* the delay is not replaced by the 2nd-order Pade of eq 7.28 in the designs: at 600 rpm its
+  frequency-response error over the chatter band is ~2 (useless); the designs require
+  ||T_hh|| < 1 instead, which is stability for every delay (small gain, exact for this SISO
+  regenerative loop); lobes are computed on the delay system itself;
+* the LPV polytope is in (omega, phi^2/omega) on the normalised coordinates (xi, xi'/omega),
+  tool locations 0.1-0.45 m, passes 0-10.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from rotorlab.cases.base import CaseOutput, ValidationRow, thesis_value
+from rotorlab.data import path as data_path
+from rotorlab.report import Report
+
+__all__ = ["run", "load_spec", "write_figures"]
+
+
+def config_path() -> Path:
+    """Bundled study configuration."""
+    return data_path("turning_chapter7.toml")
+
+
+def load_spec(path=None):
+    """Read a :class:`~rotorlab.machining.turning_control.spec.TurningControlSpec` (``[turning]``)."""
+    from rotorlab.machining.turning_control.spec import TurningControlSpec
+
+    return TurningControlSpec.from_toml(config_path() if path is None else path, section="turning")
+
+
+def _um(x):
+    return f"{1e6 * x:.0f}"
+
+
+def _depth(d):
+    return ("stable up to depth_max " + _um(d["critical_depth_m"]) if d["stable_up_to_depth_max"]
+            else _um(d["critical_depth_m"]))
+
+
+def _rows(s: dict) -> list[ValidationRow]:
+    rows = []
+    th72 = thesis_value("chapter7.open_loop_critical_depth_um")
+    th250 = thesis_value("chapter7.controlled_depth_um")
+    c = s["case"]
+    p0, p10 = c["pass 0"], c["pass 10"]
+    last = [k for k in c if k.startswith("pass ")][-1]
+    ol0, ol10 = 1e6 * p0["open loop"]["critical_depth_m"], 1e6 * c[last]["open loop"]["critical_depth_m"]
+    rows.append(ValidationRow("Sec. 7.5", "open-loop critical depth at 600 rpm, tool 0.2 m from the right end (um)",
+                              f"{th72:g}", f"{ol10:.0f} at the 10th pass (shaft 30/25/20/15/15 mm); {ol0:.0f} at "
+                              "the first pass (35/30/25/20/15 mm)", "30 %",
+                              "agrees" if abs(ol10 / th72 - 1) <= 0.3 else "differs",
+                              "Exact D-subdivision of eq 7.23 (one shaft mode; 3 modes change it < 1 %). The thesis "
+                              "does not say at which pass its 72 um holds; ours matches at the 10th. It scales with "
+                              "the assumed shaft damping (0.02) and with Kn (1544e6; 544e6 raises it), supports "
+                              "clamped-pinned assumed."))
+    crit = s["verification"]["open loop"]
+    lo, hi = thesis_value("chapter7.critical_depth_range_um")
+    rows.append(ValidationRow("Figure 7.5", "open-loop critical depth along the shaft, all passes (um)",
+                              f"{lo:g}-{hi:g}", f"minimum {1e6 * crit['min_critical_depth_m']:.0f} at "
+                              f"{crit['at_min']['location_m']:.2f} m, pass {crit['at_min']['pass']:g}",
+                              "minimum within 30 %", "agrees" if abs(1e6 * crit["min_critical_depth_m"] / lo - 1) <= 0.3
+                              else "differs", "near the chuck the tool (k 2e7 N/m) limits at ~1.2 mm"))
+    for nm in ("velocity", "nominal Hinf", "LPV"):
+        d0, d10 = p0[nm], p10[nm]
+        ok = d0["stable_at_design_depth"] and d10["stable_at_design_depth"]
+        rows.append(ValidationRow("Sec. 7.5 / Figure 7.10", f"{nm}: closed-loop critical depth at 600 rpm, "
+                                  "0.3 m, pass 0 / pass 10 (um; 3 shaft modes in brackets)",
+                                  f"{th250:g} um reached with the LPV controller",
+                                  f"{_depth(d0)} ({_um(d0['critical_depth_3_modes_m'])}) / {_depth(d10)} "
+                                  f"({_um(d10['critical_depth_3_modes_m'])})",
+                                  f"stable at {th250:g} um at both passes", "agrees" if (ok == (nm == "LPV") or
+                                                                                          nm == "LPV" and ok) else "differs",
+                                  "Exact closed-loop lobes of the delay system with probe, controller, current loop "
+                                  "and negative stiffness in the loop."))
+    ver = s["verification"]
+    th_pass = thesis_value("chapter7.nominal_hinf_unstable_pass")
+    fu = {k: ver[k]["first_unstable_pass_at_nominal"] for k in ("velocity", "nominal Hinf", "LPV")}
+    rows.append(ValidationRow("Sec. 7.5 / Figure 7.10", "first pass at which 250 um is unstable at 0.3 m "
+                              "(frozen-grid, exact lobes at 600 rpm)",
+                              f"nominal H-inf by pass {th_pass:g}; LPV stable at all passes",
+                              "; ".join(f"{k}: {'never' if v is None else f'pass {v:g}'}" for k, v in fu.items()),
+                              "LPV never", "agrees" if fu["LPV"] is None and fu["nominal Hinf"] is not None
+                              else "differs",
+                              "Our nominal H-inf (input-disturbance type, designed at pass 0) keeps ||T_hh|| < 1 "
+                              "over the +-8 % frequency shift of the passes; it is the velocity feedback designed at "
+                              "pass 0 that loses 250 um by the later passes. The thesis's nominal controller and "
+                              "weights are not given. Our nominal H-inf does saturate the actuator at pass 10 "
+                              "(see the simulation row)."))
+    for nm in ("velocity", "nominal Hinf", "LPV"):
+        v = ver[nm]
+        rows.append(ValidationRow("Sec. 7.5 (productivity)", f"{nm}: min over tool location x pass of "
+                                  "b_cl / b_ol at 600 rpm; max ||T_hh|| at 250 um",
+                                  "72 -> 250 um (x3.5) at one point", f"min gain {v['min_gain']:.2f} "
+                                  f"(at {v['at_min_gain']['location_m']:.2f} m, pass {v['at_min_gain']['pass']:g}); "
+                                  f"min closed-loop depth {_um(v['min_critical_depth_m'])} um; max T_hh "
+                                  f"{v['max_T_hh']:.2f}", "qualitative", "qualitative",
+                                  "the gain is ~1 near the chuck, where the actuator has no authority and the "
+                                  "tool limits the depth; see the productivity map"))
+    sim = s.get("simulation", {}).get("runs", {})
+    act = s["actuator"]
+    if sim:
+        txt = "; ".join(f"{k}: {'diverged' if r['diverged'] else 'stable'}, peak {r['peak_force_n']:.1f} N, "
+                        f"{r['peak_current_a']:.2f} A, {r['peak_voltage_v']:.0f} V, saturated "
+                        f"{100 * (r['saturation_fraction'] or 0):.0f} %" for k, r in sim.items())
+        rows.append(ValidationRow("Figures 7.10, 7.11", "time simulation at 250 um, 600 rpm, 100 um/rev, 0.3 m: "
+                                  "stability and actuator demand vs limits",
+                                  "nominal H-inf diverges at the 10th pass, LPV stable; control voltages shown",
+                                  txt + f". Limits: {act['current_limit_A']:g} A, {act['voltage_limit_V']:g} V, "
+                                  f"{act['max_force_at_current_limit_N']:.1f} N", "qualitative", "qualitative",
+                                  "Shared cutting simulator, coil with current amplifier, Tustin controller at "
+                                  "20 kHz, 0.2 um probe noise. The H-inf controllers also push against the static "
+                                  "feed-force deflection (they have DC gain), which is what uses the current."))
+    rows.append(ValidationRow("Eq 7.1-7.3, Table 7.1", "actuator authority: force at the current limit, k_i, k_x",
+                              "20 x 10 mm, 500 turns, gap 3 mm, bias 3 A (limits not given)",
+                              f"{act['max_force_at_current_limit_N']:.1f} N at 3 A; k_i {act['current_gain_N_per_A']:.1f} "
+                              f"N/A; k_x {act['negative_stiffness_N_per_m']:.0f} N/m; analytic inverse round trip "
+                              f"{act['inverse_roundtrip_error_rel']:.1e}, linear inverse {100 * act['linear_inverse_error_rel']:.0f} %",
+                              "qualitative", "qualitative", "mu0 1.256e-6 as printed; the thesis's ANN inverse is "
+                              "replaced by the exact quadratic inverse"))
+    dm = s["delay_model"]
+    rows.append(ValidationRow("Eq 7.28", "Pade approximation of the 0.1 s delay over the chatter band "
+                              f"{dm['band_hz'][0]:.0f}-{dm['band_hz'][1]:.0f} Hz: max |e^-iwT - R_n|",
+                              f"order {thesis_value('chapter7.pade_order'):g}",
+                              f"order 2: {dm['thesis_order_error']:.2f}; order needed for {dm['tolerance']:g}: "
+                              f"{dm['order_needed']}; used: unit-norm delay uncertainty (error bound 1)",
+                              "qualitative", "differs", "the all-pass e^-iwT turns ~200 rad across the band; no "
+                              "low-order rational model follows it"))
+    tm = s["two_methods_max_rel_diff"]
+    rows.append(ValidationRow("Sec. 7.3.5", "closed-loop lobes: exact D-subdivision vs spectral collocation",
+                              "pseudo-spectral lobes", f"max relative difference {tm:.1e}", "1 %",
+                              "agrees" if tm <= 0.01 else "differs", "two engine methods on the delay system"))
+    return rows
+
+
+def write_figures(study, report: Report, outdir: Path | None = None) -> None:
+    """Add the study's figures to ``report`` (PNGs also saved into ``outdir`` when given)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    caps = {"verification": "Open-loop critical depth and productivity gain b_cl/b_ol at 600 rpm over tool "
+                            "location x pass (exact lobes of the delay system, frozen grid).",
+            "lobes": "Closed-loop lobes (exact) at the first and the last pass, tool at 0.3 m.",
+            "time_responses": "Time simulation at 250 um (probe signal and actuator force)."}
+    for name, r in study.results.items():
+        ax = r.plot()
+        fig = np.atleast_1d(ax).ravel()[0].figure
+        fig.tight_layout()
+        report.figure(fig, caps.get(name, name), save_to=None if outdir is None else Path(outdir) / f"chapter7_{name}.png")
+        plt.close(fig)
+    _bode(study, report, outdir)
+
+
+def _bode(study, report, outdir):
+    import matplotlib.pyplot as plt
+
+    import control
+    from rotorlab.control import lti
+    from rotorlab.machining.turning_control.plant import design_plant, frozen_point
+
+    f = np.geomspace(50, 5000, 600)
+    fig, ax = plt.subplots(1, 2, figsize=(10, 3.6))
+    sp = study.summary.get("_spec")
+    if sp is None:
+        plt.close(fig)
+        return
+    from rotorlab.machining.turning_control.spec import TurningControlSpec
+
+    s = TurningControlSpec(**sp)
+    for p in (0.0, float(s.shaft.n_passes)):
+        G = design_plant(s, frozen_point(s, p, s.nominal_location))
+        g = control.ss(G.A, G.B[:, 2:], G.C[2:], G.D[2:, 2:])
+        ax[0].loglog(f, np.abs(lti.freq_response(g, 2 * np.pi * f)).ravel(), lw=0.8, label=f"plant u->y, pass {p:g}")
+        for nm, c in study.controllers.items():
+            K = c.at(p, s.nominal_location)
+            ax[1].loglog(f, np.abs(lti.freq_response(K, 2 * np.pi * f)).ravel(), lw=0.8, label=f"{nm}, pass {p:g}")
+    ax[0].set_ylabel("|y/u| (um/N)")
+    ax[1].set_ylabel("|K| (N/um)")
+    for a in ax:
+        a.set_xlabel("frequency (Hz)")
+        a.legend(fontsize=6)
+    fig.tight_layout()
+    report.figure(fig, "Bode magnitudes: plant at the first/last pass and the controllers (Figure 7.9).",
+                  save_to=None if outdir is None else Path(outdir) / "chapter7_bode.png")
+    plt.close(fig)
+
+
+def run(outdir: str | Path, *, quick: bool = False) -> CaseOutput:
+    """Run the chapter-7 case study, writing data files into ``outdir``.
+
+    Parameters
+    ----------
+    outdir : path
+        Directory for data files (created).
+    quick : bool
+        Coarser grids and shorter simulations.
+    """
+    from rotorlab.core.threads import single_threaded
+    from rotorlab.machining.turning_control.study import run_turning_study
+
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    spec = load_spec()
+    with single_threaded():
+        study = run_turning_study(spec, quick=quick)
+    study.summary["_spec"] = spec.to_dict()
+    report = Report("Chapter 7 — active chatter control in turning of a flexible stepped shaft")
+    report.section("Choices", __doc__.split("Engineering choices")[1])
+    write_figures(study, report, outdir)
+    rows = _rows(study.summary)
+    report.section("Validation table")
+    report.table([r.__dict__ for r in rows])
+    for name, r in study.results.items():
+        r.save(outdir / f"chapter7_{name}.nc")
+    summ = {k: v for k, v in study.summary.items() if k != "_spec"}
+    return CaseOutput("chapter7", rows, report, summ)

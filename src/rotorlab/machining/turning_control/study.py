@@ -1,0 +1,251 @@
+"""The chapter-7 workflow as one API function: :func:`run_turning_study`.
+
+spec -> LPV plant and delay model -> three verified controllers -> dense-grid verification
+and productivity maps -> closed-loop lobes (exact, checked by spectral collocation) -> time
+simulations of the 600 rpm case with the actuator in the loop -> actuator authority versus
+demand. Returns a :class:`TurningStudy` (JSON-safe ``summary`` and Result objects). Thesis
+comparisons live in :mod:`rotorlab.cases.chapter7`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rotorlab.core.errors import ParameterError, message
+from rotorlab.core.result import Result, jsonable
+from rotorlab.machining.turning_control import design as _design
+from rotorlab.machining.turning_control import plant as _plant
+from rotorlab.machining.turning_control import verify as _verify
+from rotorlab.machining.turning_control.spec import TurningControlSpec
+
+__all__ = ["TurningStudy", "LobesMap", "actuator_authority", "run_turning_study"]
+
+
+class LobesMap(Result):
+    """Closed-loop lobes per controller at a few (pass, location) points (exact method)."""
+
+    def summary(self) -> dict:
+        ds = self.data
+        out = {}
+        for c in ds["controller"].values:
+            d = ds["critical_depth_m"].sel(controller=c).values
+            u = ds["stable_up_to_max"].sel(controller=c).values
+            out[str(c)] = [{"pass": float(ds["point_pass"].values[i]),
+                            "location_m": float(ds["point_location_m"].values[i]),
+                            "min_depth_m": float(d[i].min()),
+                            "stable_up_to_depth_max": bool(u[i].all())} for i in range(d.shape[0])]
+        return jsonable(out)
+
+    def plot(self, ax=None):
+        import matplotlib.pyplot as plt
+
+        ds = self.data
+        npt = ds.sizes["point"]
+        if ax is None:
+            _, ax = plt.subplots(1, npt, figsize=(5 * npt, 3.6), squeeze=False)
+            ax = ax[0]
+        for i, a in enumerate(np.atleast_1d(ax)):
+            for c in ds["controller"].values:
+                a.semilogy(ds["speed_rpm"], 1e6 * ds["critical_depth_m"].sel(controller=c, point=i), lw=0.8, label=str(c))
+            a.axhline(1e6 * ds.attrs["depth_max_m"], color="k", lw=0.5, ls=":")
+            a.set_title(f"pass {ds['point_pass'].values[i]:g}, tool at {ds['point_location_m'].values[i]:g} m")
+            a.set_xlabel("spindle speed (rpm)")
+            a.set_ylabel("critical depth (um)")
+            a.legend(fontsize=7)
+        return ax
+
+
+class TimeResponses(Result):
+    """Simulated runs (controller x case) on a common time axis (decimated)."""
+
+    def summary(self) -> dict:
+        return jsonable(self.data.attrs.get("summaries_json", "{}"))
+
+    def plot(self, ax=None):
+        import matplotlib.pyplot as plt
+
+        ds = self.data
+        runs = list(ds["run"].values)
+        if ax is None:
+            _, ax = plt.subplots(len(runs), 2, figsize=(10, 1.8 * len(runs)), squeeze=False)
+        for i, r in enumerate(runs):
+            ax[i, 0].plot(ds["time_s"], 1e6 * ds["y_m"].sel(run=r), lw=0.5)
+            ax[i, 0].set_ylabel("y (um)")
+            ax[i, 0].set_title(str(r), fontsize=8)
+            ax[i, 1].plot(ds["time_s"], ds["f_act_n"].sel(run=r), lw=0.5)
+            ax[i, 1].set_ylabel("F_act (N)")
+        ax[-1, 0].set_xlabel("time (s)")
+        ax[-1, 1].set_xlabel("time (s)")
+        return ax
+
+
+@dataclass
+class TurningStudy:
+    """Outcome of :func:`run_turning_study`: ``summary`` (JSON-safe), ``results``, ``controllers``."""
+
+    summary: dict
+    results: dict[str, Result] = field(default_factory=dict)
+    controllers: dict = field(default_factory=dict)
+
+
+def actuator_authority(spec: TurningControlSpec) -> dict:
+    """Force authority of the actuator (eq 7.1-7.3) and accuracy of the inverse force model.
+
+    The inverse is analytic (the quadratic of :meth:`ActuatorSpec.current_for_force`); its
+    round-trip error is measured against the forward law, and the linear inverse ``F / k_i``
+    (what a controller without gap compensation uses) is measured too.
+    """
+    act = spec.actuator.actuator()
+    F = np.linspace(-0.95, 0.95, 41) * act.max_force
+    gaps = np.linspace(-0.05, 0.05, 5) * act.gap      # +-150 um: far beyond the shaft deflections
+    rt, lin = 0.0, 0.0
+    for g in gaps:
+        i = act.current_for_force(F, g, saturate=False)
+        rt = max(rt, float(np.max(np.abs(act.force(i, g) - F))) / act.max_force)
+        lin = max(lin, float(np.max(np.abs(act.force(F / act.current_gain, g) - F))) / act.max_force)
+    tau = act.inductance / act.resistance
+    w = 2 * np.pi * 350.0
+    i_amp = spec.actuator.voltage_limit / np.hypot(act.resistance, w * act.inductance)
+    return {"k_N_m2_per_A2": act.k, "current_gain_N_per_A": act.current_gain,
+            "negative_stiffness_N_per_m": act.negative_stiffness, "gap_m": act.gap,
+            "max_force_at_current_limit_N": act.max_force, "current_limit_A": spec.actuator.current_limit,
+            "voltage_limit_V": spec.actuator.voltage_limit, "resistance_ohm": act.resistance,
+            "inductance_H": act.inductance, "coil_time_constant_s": tau,
+            "current_amplitude_at_350Hz_voltage_limit_A": float(min(i_amp, spec.actuator.current_limit)),
+            "inverse_roundtrip_error_rel": rt, "linear_inverse_error_rel": lin}
+
+
+def _check_gap(spec: TurningControlSpec) -> dict:
+    pts = [_plant.frozen_point(spec, p, x) for p in (0.0, spec.shaft.n_passes)
+           for x in np.linspace(*spec.location_range, 9)]
+    defl = max(_plant.static_deflection(spec, q) for q in pts)
+    gap = spec.actuator.actuator().gap
+    if gap <= defl:
+        raise ParameterError(message("The actuator air gap", f"larger than the static shaft deflection under the "
+                                     f"feed force ({1e6 * defl:.1f} um at the design depth)", f"{1e6 * gap:.1f} um",
+                                     "increase the gap or lower the design depth."))
+    return {"max_static_deflection_m": defl, "gap_m": gap}
+
+
+def run_turning_study(spec: TurningControlSpec, quick: bool = False, simulate: bool = True) -> TurningStudy:
+    """Run the whole chapter-7 workflow (see the module docstring).
+
+    Parameters
+    ----------
+    spec : TurningControlSpec
+    quick : bool
+        Coarser verification grid, fewer lobe speeds and shorter simulations.
+    simulate : bool
+        Run the time simulations.
+
+    Returns
+    -------
+    TurningStudy
+
+    Raises
+    ------
+    ParameterError
+        Bad inputs (checked by the spec and here: the actuator gap against the static
+        deflection).
+    ConvergenceError, UnstableError
+        A design that cannot be verified (never returned).
+    """
+    import xarray as xr
+
+    t0 = time.perf_counter()
+    summ: dict = {"timings_s": {}}
+    res: dict[str, Result] = {}
+
+    def tick(name, t):
+        summ["timings_s"][name] = round(time.perf_counter() - t, 2)
+
+    t = time.perf_counter()
+    summ["gap_check"] = _check_gap(spec)
+    summ["actuator"] = actuator_authority(spec)
+    summ["delay_model"] = _plant.delay_model(spec)
+    lp = _plant.lpv_plant(spec)
+    summ["lpv_plant"] = {"parameters": list(lp.names), "lower": lp.lower.tolist(), "upper": lp.upper.tolist(),
+                         "n_vertices": lp.n_vertices, "affine_residual": lp.residual,
+                         "cubic_fit_error": lp.fit.max_relative_error}
+    tick("plant", t)
+    t = time.perf_counter()
+    ctl = _design.design_all(spec, lp)
+    summ["designs"] = {k: v.info for k, v in ctl.items()}
+    tick("designs", t)
+    # -- dense frozen-grid verification and productivity maps --------------------------------
+    t = time.perf_counter()
+    kw = {"passes": np.linspace(0, spec.shaft.n_passes, 3), "locations": np.linspace(0.05, 0.45, 5)} if quick else {}
+    ver = _verify.verify_grid(spec, ctl, **kw)
+    res["verification"] = ver
+    summ["verification"] = ver.summary()
+    tick("verification", t)
+    # -- the 600 rpm case: open loop and closed loop at 0.2 m from the right end -------------
+    t = time.perf_counter()
+    x0 = spec.nominal_location
+    case = {}
+    for p in (0.0, 1.0, float(spec.shaft.n_passes)):
+        row = {}
+        for nm in ["open loop", *ctl]:
+            Ksi = None if nm == "open loop" else ctl[nm].at_si(p, x0)
+            one = _verify.critical_depths(_verify.engine_model(spec, p, x0, Ksi), [spec.speed_rpm], spec.depth_max)
+            three = _verify.critical_depths(_verify.engine_model(spec, p, x0, Ksi, n_shaft_modes=3),
+                                            [spec.speed_rpm], spec.depth_max)
+            row[nm] = {"critical_depth_m": float(one["depth_m"][0]), "stable_up_to_depth_max": bool(one["stable_up_to_max"][0]),
+                       "critical_depth_3_modes_m": float(three["depth_m"][0]),
+                       "stable_at_design_depth": bool(min(one["depth_m"][0], three["depth_m"][0]) > spec.design_depth)}
+        case[f"pass {p:g}"] = row
+    summ["case"] = {"speed_rpm": spec.speed_rpm, "location_m": x0, "design_depth_m": spec.design_depth, **case}
+    tick("case", t)
+    # -- closed-loop lobes (exact), checked by spectral collocation ---------------------------
+    t = time.perf_counter()
+    pts = [(0.0, x0), (float(spec.shaft.n_passes), x0)]
+    n_sp = 41 if quick else spec.lobes_n_speeds
+    lob = _verify.closed_loop_lobes(spec, ctl, pts, np.linspace(*spec.lobes_speed_range_rpm, n_sp))
+    res["lobes"] = LobesMap(lob)
+    summ["lobes"] = res["lobes"].summary()
+    two = _verify.lobes_two_methods(spec, {"LPV": ctl["LPV"]} if quick else ctl, [pts[-1]],
+                                    [spec.lobes_speed_range_rpm[1]] if quick else
+                                    [spec.lobes_speed_range_rpm[1], 0.5 * sum(spec.lobes_speed_range_rpm)])
+    summ["two_methods"] = two
+    summ["two_methods_max_rel_diff"] = float(max(r["max_rel_diff"] for v in two.values() for r in v))
+    tick("lobes", t)
+    # -- time simulations ------------------------------------------------------------------------
+    if simulate:
+        from rotorlab.machining.turning_control.simulate import simulate_point
+
+        t = time.perf_counter()
+        n_revs = 25 if quick else 200
+        runs, sims = {}, {}
+        for p in spec.simulation.passes:
+            for nm in spec.simulation.controllers:
+                c = None if nm == "open loop" else ctl[nm]
+                r = simulate_point(spec, c, p, x0, n_revs=n_revs)
+                key = f"{nm}, pass {p:g}"
+                runs[key] = r
+                sm = r.summary()
+                sims[key] = {k: sm.get(k) for k in ("diverged", "diverged_time_s", "chatter", "chatter_frequency_hz",
+                                                    "peak_force_n", "rms_force_n", "peak_current_a", "rms_current_a",
+                                                    "peak_voltage_v", "saturation_fraction", "surface_error_std_m",
+                                                    "growth_per_rev")}
+        summ["simulation"] = {"n_revs": n_revs, "steps_per_rev": spec.simulation.steps_per_rev,
+                              "sample_rate_hz": spec.simulation.sample_rate_hz, "runs": sims}
+        nt = min(r.data.sizes["time_s"] for r in runs.values())
+        tt = next(iter(runs.values())).data["time_s"].values[:nt]
+
+        def col(r, name):
+            v = r.data[name].values if name in r.data else np.zeros(nt)
+            v = v.reshape(v.shape[0], -1)[:nt, 0] if v.ndim > 1 else v[:nt]
+            return np.pad(v, (0, nt - v.size))
+
+        ds = xr.Dataset({"y_m": (("run", "time_s"), np.array([col(r, "y") for r in runs.values()])),
+                         "f_act_n": (("run", "time_s"), np.array([col(r, "f_act_n") for r in runs.values()])),
+                         "current_a": (("run", "time_s"), np.array([col(r, "current_a") for r in runs.values()])),
+                         "voltage_v": (("run", "time_s"), np.array([col(r, "voltage_v") for r in runs.values()]))},
+                        coords={"run": list(runs), "time_s": tt})
+        res["time_responses"] = TimeResponses(ds)
+        tick("simulation", t)
+    summ["timings_s"]["total"] = round(time.perf_counter() - t0, 2)
+    return TurningStudy(jsonable(summ), res, ctl)
