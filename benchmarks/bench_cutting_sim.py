@@ -101,9 +101,13 @@ def run(name, args, kw, n_revs_full, n_revs_py, goal_s):
           f"steps/rev) in {t_nb:.2f} s (goal <= {goal_s:g} s) -> {c_nb * 1e3:.2f} ms per simulated s")
     print(f"   plain-Python loop, {n_revs_py} rev: {t_py:.2f} s -> {c_py:.2f} s per simulated s; "
           f"ratio {c_py / c_nb:.0f}x (compiled on the same short span: {t_nb_short:.3f} s)")
+    import resource
+
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"   summary: diverged={s['diverged']}, peak force {s['peak_force_n']:.1f} N, peak current "
           f"{s['peak_current_a']:.3f} A, peak voltage {s['peak_voltage_v']:.2f} V, saturation "
-          f"{s['saturation_fraction']:.3f}, records {res.data.sizes['time_s']}, revs {res.data.sizes['rev']}")
+          f"{s['saturation_fraction']:.3f}, records {res.data.sizes['time_s']}, revs {res.data.sizes['rev']}; "
+          f"peak RSS of the process so far {rss:.0f} MB")
 
 
 def main(quick: bool = False) -> None:

@@ -473,3 +473,27 @@ def test_long_run_keeps_bounded_records_and_per_revolution_statistics():
     # static deflection on every revolution after the entry transient (DC gain Kf b feed / k)
     k = (2 * np.pi * 150.0) ** 2 * 20.0
     np.testing.assert_allclose(r.data["rev_p_start"].values[100:], KF * 1e-4 * 1e-4 / k, rtol=1e-6)
+
+
+@pytest.mark.slow
+def test_fractional_pd_in_the_loop_matches_engine_oustaloup_depth():
+    # second method: the engine's closed-loop depth with the Oustaloup realisation of PD^0.5
+    # (rotorlab.stability.fractional_pd_controller, exact D-subdivision) vs the Grunwald-Letnikov
+    # PD^0.5 sampled in the time loop (memory 0.1 s): decays 3 % below, grows 3 % above
+    from rotorlab.stability import RegenerativeModel, fractional_pd_controller
+    from rotorlab.stability.lobes import lobes
+
+    s = ModalStructure([120.0, 310.0], [0.03, 0.02], [[0.2, 0.05]], actuator_shapes=[[0.15, -0.1]],
+                       sensor_shapes=[[0.15, -0.1]])
+    kp, kd, lam = 1e5, 2e4, 0.5
+    model = RegenerativeModel(s, lambda t, n: np.full((np.size(t), 1, 1, 1), KF), lambda n: np.array([60.0 / n]),
+                              None, controller=fractional_pd_controller(kp, kd, lam, band_hz=(0.1, 1e5), order=8))
+    bc = float(lobes(model, [600.0], 0.05, method="exact").data["min_depth_m"].values[0])
+    N = 1000
+    ctrl = SampledController.static([[-kp]], 0.1 / N, fractional=FractionalTerm(-kd, lam, 1000))
+    g = []
+    for f in (0.97, 1.03):
+        r = simulate_cutting(CuttingPlant.from_structure(s), ProcessGeometry([[1.0]], [[KF]]), 600.0, f * bc, 0.0,
+                             n_revs=150, steps_per_rev=N, controller=ctrl, x0=[1e-5, 0, 0, 0])
+        g.append(r.chatter()["growth_per_rev"])
+    assert g[0] < 1.0 < g[1]
