@@ -105,6 +105,25 @@ def rows_from_summary(s: dict) -> list[ValidationRow]:
                          _rel_status(r[key]["peak_force_n"], _t(tk), 0.3),
                          "engagement transient at full depth; gains optimised for minimum peak force "
                          "subject to depth margin 1.05 and the settling bound (not given in the thesis)"))
+    be_cl = s.get("bore_error_closed_loop")
+    if be_cl:
+        rad = be_cl["spectral_radius"]
+        ok = all(v < 1 for b in rad.values() for v in b.values())
+        rows.append(_row("Section 8.5.3 (b)", "the three designs with ovality / eccentricity at 0.6 mm (time-periodic "
+                         "delay system): spectral radius of the monodromy",
+                         "designs account for the time-periodic coefficients",
+                         "; ".join(f"{b}: " + ", ".join(f"{k} {v:.3f}" for k, v in d_.items()) for b, d_ in rad.items()),
+                         "< 1", "agrees" if ok else "differs", "spectral collocation; Oustaloup (0.1 Hz-100 kHz, "
+                         "N = 6) for PD^lambda"))
+        pe = be_cl["pd_eccentricity"]
+        rows.append(_row("Figure 8.12", "PD with eccentricity 0.05 mm: steady response after the transient",
+                         "sinusoidal responses in x and y after the transients",
+                         f"force std {pe['late_std_n']:.1f} N (no bore error: {be_cl['pd_no_bore_error']['late_std_n']:.1f}"
+                         f" N); tip x peak-to-peak {1e6 * pe['tip_x_late_peak_to_peak_m']:.2f} um at "
+                         f"{pe['dominant_frequency_hz']:.1f} Hz (revolution {pe['revolution_frequency_hz']:.1f} Hz)",
+                         "once per revolution", "agrees" if abs(pe["dominant_frequency_hz"]
+                                                               - pe["revolution_frequency_hz"]) < 1.0 else "differs",
+                         "the band-pass filter passes the 10 Hz bore-error force to the controller"))
     so = s.get("designs_stability_only")
     if so:
         rows.append(_row("Section 8.5.4 (b)", "sensitivity: peak control forces with the stability constraint "

@@ -10,7 +10,8 @@ spectral            Chebyshev collocation of the monodromy operator (periodic sy
 tlusty              exact Tlusty-Tobias lobes and D-subdivision for single-delay systems
 lobes               lobe diagrams by root-finding on depth, multipliers, stability maps
 frf_fit             modal parameters from measured FRFs
-fractional          Oustaloup approximation of s^lambda
+fractional          Oustaloup approximation of s^lambda (band in Hz; the one implementation
+                    lives in rotorlab.control.fractional)
 benchmark_models    the standard milling and turning test cases of the literature
 """
 

@@ -105,7 +105,9 @@ def stability_map(ev: Evaluator, make, xs, ys) -> np.ndarray:
     return out
 
 
-def _optimise(ev: Evaluator, make, x0, scale, what: str):
+def _optimise(ev: Evaluator, make, x0, scale, what: str, fallback=()):
+    """Minimise the penalised cost from ``x0``; if no feasible point was met, try ``fallback``
+    (map points, in order) before giving up with :class:`UnstableError`."""
     from scipy.optimize import minimize
 
     best = {"cost": np.inf, "ctrl": None, "rec": None}
@@ -123,6 +125,10 @@ def _optimise(ev: Evaluator, make, x0, scale, what: str):
     opts = {"maxfev": s.max_evaluations, "xatol": 1e-3, "fatol": 0.05} if s.optimiser == "Nelder-Mead" \
         else {"maxfev": s.max_evaluations, "xtol": 1e-3, "ftol": 1e-4}
     res = minimize(f, np.asarray(x0, float) / scale, method=s.optimiser, options=opts)
+    for x in fallback:
+        if best["ctrl"] is not None:
+            break
+        f(np.asarray(x, float) / scale)
     if best["ctrl"] is None:
         raise UnstableError(message(f"The {what} design", "a stabilising controller meeting the depth "
                                     f"margin {s.depth_margin:g} and the settling bound", "no feasible point "
@@ -162,7 +168,9 @@ def design_pd(spec: BoringControlSpec, ev: Evaluator | None = None) -> tuple[Con
     i, j = min(zip(*np.nonzero(ok), strict=True), key=lambda ij: (kds[ij[1]], kps[ij[0]]))
     x0 = np.array([kps[i], kds[j]])
     scale = np.array([max(p.kp_max, 1.0), p.kd_max]) * 0.1
-    best, res = _optimise(ev, make, x0 + np.array([0.02 * scale[0], 0.0]), scale, "PD")
+    order = sorted(zip(*np.nonzero(ok), strict=True), key=lambda ij: (kds[ij[1]], kps[ij[0]]))
+    fb = [np.array([kps[a], kds[b]]) for a, b in order[1:12]]
+    best, res = _optimise(ev, make, x0 + np.array([0.02 * scale[0], 0.0]), scale, "PD", fb)
     ctrl = best["ctrl"]
     st = _final_check(ev, ctrl, "PD")
     rec = {"map": {"kp": kps.tolist(), "kd": kds.tolist(), "depth_margin": M.tolist()},
@@ -203,7 +211,8 @@ def design_fopd(spec: BoringControlSpec, kp0: float, ev: Evaluator | None = None
                                     f"max margin {M[a0].max():.3g}", "widen lam_bounds or raise pd.kd_max."))
     x0 = np.array([kp0, kd_of(lams[a0], kd_grid[good[0]]), lams[a0]])
     scale = np.array([max(spec.pd.kp_max, 1.0) * 0.1, x0[1], 0.2])
-    best, res = _optimise(ev, make, x0 + np.array([0.02 * scale[0], 0.0, 0.0]), scale, "PD^lambda")
+    fb = [np.array([kp0, kd_of(lams[a0], kd_grid[b]), lams[a0]]) for b in good[1:12]]
+    best, res = _optimise(ev, make, x0 + np.array([0.02 * scale[0], 0.0, 0.0]), scale, "PD^lambda", fb)
     ctrl = best["ctrl"]
     st = _final_check(ev, ctrl, "PD^lambda")
     rec = {"map": {"lam": lams.tolist(), "kd_ratio": kd_grid.tolist(), "depth_margin": M.tolist()},

@@ -124,7 +124,7 @@ def _lobes(spec: BoringControlSpec, quick: bool) -> BoringLobes:
     cases = {"no bore error": nominal}
     for name, kw in (("ovality 100/99.9 mm", {"ovality": {}}), ("eccentricity 0.05 mm", {"eccentricity": {}})):
         m = boring_model(sb.replace(**kw))
-        cases[name] = lobes(m, speeds, 0.005, method="spectral", n_scan=12).data["min_depth_m"].values
+        cases[name] = lobes(m, speeds, 0.005, method="spectral", n_scan=8, rtol=1e-4).data["min_depth_m"].values
     ds = xr.Dataset({"critical_depth_m": (("case", "speed_rpm"), np.array(list(cases.values())))},
                     coords={"case": list(cases), "speed_rpm": speeds})
     return BoringLobes(ds)
@@ -170,7 +170,8 @@ def run_boring_study(spec: BoringControlSpec, quick: bool = False) -> BoringStud
     ----------
     spec : BoringControlSpec
     quick : bool
-        Fewer lobe speeds and optimiser evaluations, 1 s responses.
+        Fewer lobe speeds, optimiser evaluations and loop-shaping weights, 1 s responses, no
+        stability-only sensitivity.
 
     Returns
     -------
@@ -185,7 +186,7 @@ def run_boring_study(spec: BoringControlSpec, quick: bool = False) -> BoringStud
     t0 = time.perf_counter()
     if quick:
         w = [g for g in spec.loop_shaping.weight_gains if g in (1.0, 1.5, 3.0)] or spec.loop_shaping.weight_gains
-        spec = spec.replace(max_evaluations=min(spec.max_evaluations, 25), duration_s=min(spec.duration_s, 1.0),
+        spec = spec.replace(max_evaluations=min(spec.max_evaluations, 20), duration_s=min(spec.duration_s, 1.0),
                             pd=spec.pd.replace(n_grid=min(spec.pd.n_grid, 9)),
                             loop_shaping=spec.loop_shaping.replace(weight_gains=w))
     summary: dict = {"speed_rpm": spec.speed_rpm, "depth_m": spec.depth, "feed_m_per_rev": spec.feed,
@@ -204,7 +205,7 @@ def run_boring_study(spec: BoringControlSpec, quick: bool = False) -> BoringStud
 
     n_rb = spec.rb.speed_rpm
     rb_th = lobes(boring_model(spec.process.replace(rotating=True, rb_frame="thesis", controller=None)),
-                  [n_rb], spec.rb.depth_max, n_scan=12).data["min_depth_m"].values[0]
+                  [n_rb], spec.rb.depth_max, n_scan=12, rtol=1e-4).data["min_depth_m"].values[0]
     rb_cons = rotating_frame_critical_depth(spec.process.replace(rotating=True, rb_frame="rotating",
                                                                  controller=None), [n_rb])[0][0]
     sb_at_rb = SBStability(ev.plant, n_rb)(None, 1e-4)["critical_depth_m"]
@@ -231,23 +232,24 @@ def run_boring_study(spec: BoringControlSpec, quick: bool = False) -> BoringStud
         designs[name] = {"controller": c.summary(), **{k: v for k, v in rec.items() if k != "map"}}
         timings[f"design_{name}"] = time.perf_counter() - t1
     summary["designs"] = designs
-    # sensitivity: the same optimisation with the stability constraint only (no settling bound)
-    t1 = time.perf_counter()
-    loose = spec.replace(settle_fraction=0.999)
-    ev2 = Evaluator(loose, ev.plant)
-    pd2, r_pd2 = design_pd(loose, ev2)
-    fo2, r_fo2 = design_fopd(loose, pd2.kp, ev2)
-    ls_ok = [c for c in designs["loop_shaping"]["candidates"] if c.get("stable") and not c.get("diverged", True)
-             and c.get("depth_margin", 0) >= spec.depth_margin]
-    ls2 = min(ls_ok, key=lambda c: c["peak_force_n"])
-    summary["designs_stability_only"] = {
-        "loop_shaping": {"weight_gain": ls2["weight_gain"], "peak_force_n": ls2["peak_force_n"],
-                         "depth_margin": ls2["depth_margin"], "settle_ratio": ls2["settle_ratio"]},
-        "pd": {"controller": pd2.summary(), "peak_force_n": r_pd2["peak_force_n"],
-               "depth_margin": r_pd2["depth_margin"], "settle_ratio": r_pd2["settle_ratio"]},
-        "fopd": {"controller": fo2.summary(), "peak_force_n": r_fo2["peak_force_n"],
-                 "depth_margin": r_fo2["depth_margin"], "settle_ratio": r_fo2["settle_ratio"]}}
-    timings["designs_stability_only"] = time.perf_counter() - t1
+    # sensitivity (full runs): the same optimisation with the stability constraint only
+    if not quick:
+        t1 = time.perf_counter()
+        loose = spec.replace(settle_fraction=0.999)
+        ev2 = Evaluator(loose, ev.plant)
+        pd2, r_pd2 = design_pd(loose, ev2)
+        fo2, r_fo2 = design_fopd(loose, pd2.kp, ev2)
+        ls_ok = [c for c in designs["loop_shaping"]["candidates"] if c.get("stable")
+                 and not c.get("diverged", True) and c.get("depth_margin", 0) >= spec.depth_margin]
+        ls2 = min(ls_ok, key=lambda c: c["peak_force_n"])
+        summary["designs_stability_only"] = {
+            "loop_shaping": {"weight_gain": ls2["weight_gain"], "peak_force_n": ls2["peak_force_n"],
+                             "depth_margin": ls2["depth_margin"], "settle_ratio": ls2["settle_ratio"]},
+            "pd": {"controller": pd2.summary(), "peak_force_n": r_pd2["peak_force_n"],
+                   "depth_margin": r_pd2["depth_margin"], "settle_ratio": r_pd2["settle_ratio"]},
+            "fopd": {"controller": fo2.summary(), "peak_force_n": r_fo2["peak_force_n"],
+                     "depth_margin": r_fo2["depth_margin"], "settle_ratio": r_fo2["settle_ratio"]}}
+        timings["designs_stability_only"] = time.perf_counter() - t1
     # lambda = 0.2 with the least stabilising kd (x 1.2) at the PD's kp
     lam_lo = spec.fopd.fluctuation_lam
     kp = ctrls["pd"].kp
@@ -280,6 +282,31 @@ def run_boring_study(spec: BoringControlSpec, quick: bool = False) -> BoringStud
                                                          spec.fopd.force_tolerance, 1e-5)
     summary["responses"] = resp
     results["sb_responses"] = BoringResponses(_stack(sims))
+    # the designs with the bore errors (time-periodic, engine multipliers; width w .. w + 0.1 mm)
+    t1 = time.perf_counter()
+    bore = {}
+    for bname, kw in (("ovality", {"ovality": {}}), ("eccentricity", {"eccentricity": {}})):
+        proc = ev.proc.replace(**kw)
+        bore[bname] = {k: periodic_stability(proc, ctrls[k], spec.speed_rpm, spec.depth,
+                                             order=None if k == "pd" else 100)["spectral_radius"]
+                       for k in ("loop_shaping", "pd", "fopd")}
+    # Figure 8.12: PD with eccentricity -> a once-per-revolution force after the transient
+    proc = ev.proc.replace(eccentricity={})
+    r_ecc = simulate_boring(proc, ctrls["pd"], speed_rpm=spec.speed_rpm, depth=spec.depth, feed=spec.feed,
+                            duration_s=spec.duration_s, actuator=spec.actuator_spec(),
+                            actuator_mode=spec.actuator_mode, sample_rate_hz=spec.sample_rate_hz)
+    late = _fluctuation(r_ecc, 0.5 * spec.duration_s)
+    d_ecc = r_ecc.data
+    tt = d_ecc["time_s"].values
+    x = d_ecc["d_m"].values[:, 1][tt >= 0.5 * spec.duration_s]
+    spec_x = np.abs(np.fft.rfft(x - x.mean()))
+    f_ax = np.fft.rfftfreq(x.size, tt[1] - tt[0])
+    summary["bore_error_closed_loop"] = {
+        "spectral_radius": bore, "pd_eccentricity": {**late, "dominant_frequency_hz": float(f_ax[np.argmax(spec_x)]),
+                                                     "revolution_frequency_hz": spec.speed_rpm / 60.0,
+                                                     "tip_x_late_peak_to_peak_m": float(np.ptp(x))},
+        "pd_no_bore_error": _fluctuation(sims["pd"], 0.5 * spec.duration_s)}
+    timings["bore_error_closed_loop"] = time.perf_counter() - t1
     # 4. rotating bar at 1.6 mm
     rb = {}
     rb_sims = {}
@@ -291,7 +318,7 @@ def run_boring_study(spec: BoringControlSpec, quick: bool = False) -> BoringStud
             # the stabilising kd (1.2 ... 8 x the least) with the smallest simulated peak force
             proc = spec.process.replace(rotating=True, rb_frame=form, controller=None)
             scan = []
-            for f in ((1.2, 2.0, 4.0) if quick else (1.2, 1.5, 2.0, 3.0, 5.0, 8.0)):
+            for f in ((2.0, 4.0) if quick else (1.2, 1.5, 2.0, 3.0, 5.0, 8.0)):
                 c = Controller("pd", 0.0, f * g["kd"], filter_hz=fz)
                 r = simulate_boring(proc, c, speed_rpm=spec.rb.speed_rpm, depth=spec.rb.depth, feed=spec.rb.feed,
                                     duration_s=spec.duration_s, actuator=spec.actuator_spec(),
