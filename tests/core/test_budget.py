@@ -201,3 +201,20 @@ def test_lobes_grid_of_absurd_resolution_needs_yes_on_the_cli(tmp_path):
     err = [ln for ln in res.output.splitlines() if ln.startswith("error:")]
     assert len(err) == 1 and "pass --yes to run it anyway" in err[0] and "Fix:" in err[0]
     assert "Traceback" not in res.output and not out.exists()
+
+
+def test_rub_regime_sweep_is_estimated_from_its_steady_run():
+    # Reference: the steady run of the chapter-4 rotor at 61 Hz, 10 um (3186 steps taken).
+    from rotorlab.core.spec import read_toml
+    from rotorlab.data import path as data_path
+    from rotorlab.sweep import Grid
+    from rotorlab.sweep.cost import check_sweep
+
+    cfg = read_toml(data_path("rub_chapter4.toml"))
+    base = {k: v for k, v in cfg.items() if k != "map"}
+    base["rub"]["clearance"] = "10 um"
+    base["simulation"]["speed_hz"] = 61.0
+    grid = Grid({"simulation.speed_hz": [61.0, 62.0]})
+    est = check_sweep("rub.regime", grid, base, 2, 1)
+    steps = float(est.counts.split("(")[1].split(" steps")[0])
+    assert 3186 / 3 < steps < 3 * 3186

@@ -160,9 +160,9 @@ def validate_config(config: Mapping[str, Any]) -> None:
     build_setup(merge_config(config))
 
 
-def simulate_steady(cfg: dict):
-    """Simulate the configured rotor at constant speed; returns (t, x, y, setup, rub)."""
-    from rotorlab.rotor.runup import ConstantProfile, RunupSpec, simulate_runup
+def steady_inputs(cfg: dict):
+    """(setup, rub, crack, RunupSpec) of the constant-speed run of a merged configuration."""
+    from rotorlab.rotor.runup import ConstantProfile, RunupSpec
 
     setup, rub, crack = build_setup(cfg)
     sim = cfg["simulation"]
@@ -174,10 +174,18 @@ def simulate_steady(cfg: dict):
                      atol=1e-12, sample_rate_hz=sim["sample_rate_hz"], gravity=g,
                      initial_state="static" if g else "zero",
                      divergence_limit=sim["divergence_limit"])
+    return setup, rub, crack, spec
+
+
+def simulate_steady(cfg: dict):
+    """Simulate the configured rotor at constant speed; returns (t, x, y, setup, rub)."""
+    from rotorlab.rotor.runup import simulate_runup
+
+    setup, rub, crack, spec = steady_inputs(cfg)
     res = simulate_runup(setup.model, spec, rub=rub, crack=crack)
     t = res.data.time_s.values
     d = res.data.displacement.values[:, 0, :]
-    keep = t >= sim["settle_s"] - 1e-12
+    keep = t >= cfg["simulation"]["settle_s"] - 1e-12
     return t[keep], d[keep, 0], d[keep, 1], setup, rub
 
 

@@ -28,9 +28,19 @@ def _runup(config: dict[str, Any]):
                           what="A run-up point", check=False)
 
 
+def _rub_regime(config: dict[str, Any]):
+    from rotorlab.diagnosis.sweep_points import merge_config, steady_inputs
+    from rotorlab.rotor.runup.simulate import estimate_runup
+
+    setup, rub, _, spec = steady_inputs(merge_config(config))
+    n_ch = 2 * len(spec.output_stations or setup.model.stations) * (2 if rub else 1)
+    return estimate_runup(setup.model, spec, n_ch, what="A rub-regime point", check=False)
+
+
 #: Analysis target ("module:function") -> estimator of one point's cost.
 ESTIMATORS: dict[str, Callable[[dict], Any]] = {
     "rotorlab.rotor.runup.config:sweep_metrics": _runup,
+    "rotorlab.diagnosis.sweep_points:regime_point": _rub_regime,
 }
 
 

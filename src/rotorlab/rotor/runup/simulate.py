@@ -375,6 +375,8 @@ def estimate_runup(model, spec: RunupSpec, n_channels: int, *, n_balls: int = 0,
            else "shorten duration_s, or use a reduced model (fewer DOFs)")
     est = budget.time_steps(what, min(steps, spec.max_steps), 2 * n, fix + ".",
                             stored_values=n_samp * (n_channels + 3), seconds_per_step=sps)
+    # plus about 0.5 s per run for the set-up (static state, kernel loading, labelled output)
+    est = budget.Estimate(est.what, est.memory_bytes, est.seconds + 0.5, est.counts, est.fix)
     if not check:
         return est
     budget.check(est)
