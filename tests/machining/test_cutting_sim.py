@@ -497,3 +497,26 @@ def test_fractional_pd_in_the_loop_matches_engine_oustaloup_depth():
                              n_revs=150, steps_per_rev=N, controller=ctrl, x0=[1e-5, 0, 0, 0])
         g.append(r.chatter()["growth_per_rev"])
     assert g[0] < 1.0 < g[1]
+
+
+def test_chunked_run_equals_one_chunk(monkeypatch):
+    # the driver runs long passes chunk by chunk; every carried state (structure, controller, GL
+    # memory, surface ring, coil current, held sample, schedule) must make the pieces seamless
+    import rotorlab.machining.cutting_sim.simulate as S
+
+    plant = _stacked_plant([1.0, 1.2, 0.9])
+    Ts = 3 * 60.0 / 600.0 / 200
+    ctrl = SampledController([[0.9, 0.05], [0.0, 0.7]], [[1e3, 0.0], [0.0, 1.0]], [[-10.0, -5.0]], [[-3e4, -20.0]],
+                             Ts, fractional=FractionalTerm(-50.0, 0.5, 60, 1, 0))
+    act = ActuatorLoop(actuator_preset("table_7_1", resistance=1.5, inductance=0.01), mode="voltage",
+                       voltage_limit=5.0)
+    geom = ProcessGeometry([[1.0, 0.0]], [[KF, 0.0]], contact="fly_over")
+    kw = dict(n_revs=7, steps_per_rev=200, controller=ctrl, actuator=act, noise_std=[1e-7, 1e-4], seed=2,
+              x0=[1e-4, 0, 0, 0], schedule_fn=lambda t: t, schedule_every=7, record_every=3)
+    one = simulate_cutting(plant, geom, 600.0, 1e-3, 5e-5, **kw)
+    monkeypatch.setattr(S, "_CHUNK_STEPS", 400)  # two revolutions per chunk
+    many = simulate_cutting(plant, geom, 600.0, 1e-3, 5e-5, **kw)
+    for name in ("d_m", "u_cmd_n", "current_a", "voltage_v", "f_act_n", "surface_error_m", "rev_p_start",
+                 "rev_f_act_max", "rev_h_fluct_rms"):
+        np.testing.assert_array_equal(many.data[name].values, one.data[name].values, err_msg=name)
+    assert many.summary() == one.summary()
