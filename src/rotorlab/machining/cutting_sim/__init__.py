@@ -55,7 +55,19 @@ API (exact signatures)::
                      schedule_every=None, x0=None, divergence_limit=0.01, depth_scale=None,
                      progress=None)
         -> CuttingSimResult  (.data xarray Dataset, .summary(), .chatter(), .plot(), .save())
-    reference_simulate(...same arguments...) -> dict of full-rate numpy arrays
+    reference_simulate(...same arguments, without record_every/progress...) -> dict of arrays
+
+Conventions: the controller output is the desired actuator force (N), applied through ``Bu``
+with its sign (a stabilising PD has negative gains, as :func:`rotorlab.stability.pd_controller`);
+no computation delay (put one in the controller's state space if needed).  In the ``"current"``
+and ``"voltage"`` actuator modes the applied force is the nonlinear law ``F(i, g)``, which
+contains the negative stiffness: leave ``+k_x`` out of the plant or set
+``plant_has_negative_stiffness=True``.  The surface before ``t = 0`` is the nominal one (full
+chip at entry).  A run that exceeds ``divergence_limit`` or closes the actuator gap stops and
+is flagged (``result.diverged``, ``summary()["stop_reason"]``), it does not raise.  Accuracy:
+the regenerative loop is integrated exactly but for the first-order hold of the delayed
+surface; about 30 steps per chatter period put the simulated stability boundary within 1-2 %
+of the exact one (tests).
 
 Example: a single-mode turning tool cutting at 600 rpm settles at the static deflection
 ``Kf b feed / k`` (here 1e9 * 1e-3 * 1e-4 / 2e7 = 5 um):
