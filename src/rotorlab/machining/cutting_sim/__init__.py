@@ -66,7 +66,7 @@ contains the negative stiffness: leave ``+k_x`` out of the plant or set
 chip at entry).  A run that exceeds ``divergence_limit`` or closes the actuator gap stops and
 is flagged (``result.diverged``, ``summary()["stop_reason"]``), it does not raise.  Accuracy:
 the regenerative loop is integrated exactly but for the first-order hold of the delayed
-surface; about 30 steps per chatter period put the simulated stability boundary within 1-2 %
+surface; about 20 steps per chatter period put the simulated stability boundary within 1-2 %
 of the exact one (tests).
 
 Example: a single-mode turning tool cutting at 600 rpm settles at the static deflection
