@@ -59,20 +59,23 @@ def test_fe_frequencies_match_frf_peaks(reproduced):
 
 
 def test_machining_cases_run_and_report(tmp_path):
-    """The machining case runner end to end (quick settings).
+    """The machining case runner end to end (quick settings), and the chapter-8 bar rows.
 
     Reference: the boring bar's first natural frequency against the analytic Euler–Bernoulli
     cantilever value f1 = (1.8751^2 / 2 pi) sqrt(E I / (rho A L^4)) for the bar of chapter 8
-    (0.6 m, 70 mm, steel), independent of the FE beam the case uses.
+    (0.6 m, 70 mm, steel), independent of the FE beam the case uses (the boring rows live in
+    rotorlab.cases.chapter8 since issue 15).
     """
     import math
+
+    from rotorlab.cases.chapter8 import model_rows
 
     res = CliRunner().invoke(app, ["reproduce", "--only", "machining", "--quick", "--out",
                                    str(tmp_path)])
     assert res.exit_code == 0, res.output
     summary = json.loads((tmp_path / "summary.json").read_text())
-    rows = summary["chapters"]["machining"]["validation"]
-    assert len(rows) >= 8
+    assert len(summary["chapters"]["machining"]["validation"]) >= 5
+    rows = [r.__dict__ for r in model_rows(quick=True)]
     d, L, E, rho = 0.07, 0.6, 210e9, 7800.0
     f1 = 1.8751**2 / (2 * math.pi) * math.sqrt(E * (math.pi * d**4 / 64) / (rho * math.pi * d**2 / 4 * L**4))
     text = " ".join(r["ours"] for r in rows if "f1" in r["quantity"] or "frequenc" in r["quantity"])
