@@ -377,6 +377,24 @@ def _specific() -> list:
     add("validation-md-unwritable", Case(r, "writable", args=["--only", "chapter3", "--out", "{out}",
                                                                "--validation-md", "/proc/rotorlab-nope/v.md"]))
 
+    # worker counts and option values checked before anything is created
+    add("workers-zero", _valid("sweep", ["{cfg}", "--out", "{out}", "--workers", "0"], "workers"))
+    add("batch-size-zero", _valid("sweep", ["{cfg}", "--out", "{out}", "--batch-size", "0"], "batch_size"))
+    add("map-workers-zero", _mut("rub", "workers", ("set", "map.workers", 0)))
+    add("sweep-workers-zero", Case("lobes", "workers", args=["{cfg}", "--out", "{out}", "--workers", "0"],
+                                   config=copy.deepcopy(turning)))
+    add("workers-zero", _valid("chatter", ["{cfg}", "--out", "{out}", "--workers", "0"], "--workers"))
+    add("ppr-zero", Case(d, "pulses per revolution", args=[rec, "--out", "{out}", "--ppr", "0"]))
+    add("wav-scale-zero", Case(d, "wav scale", args=[rec, "--out", "{out}", "--wav-scale", "0"]))
+    add("wav-scale-nan", Case(d, "wav scale", args=[rec, "--out", "{out}", "--wav-scale", "nan"]))
+    add("criticals-nan", Case(d, "--criticals", args=[rec, "--out", "{out}", "--criticals", "nan,40"]))
+    add("criticals-empty", Case(d, "--criticals", args=[rec, "--out", "{out}", "--criticals", ","]))
+    add("ross-flag-on-rotorlab-toml", _valid("modal", ["{cfg}", "--ross", "--out", "{out}"], "ross"))
+    add("model-file-binary", _mut("runup", "utf-8", ("set", "model.file", "{tmp}/image.bin"),
+                                  prepare=lambda t: (t / "image.bin").write_bytes(b"\x00\xff\xfe")))
+    add("base-file-binary", _mut("sweep", "utf-8", ("del", "base"), ("set", "sweep.base", "image.bin"),
+                                 prepare=lambda t: (t / "image.bin").write_bytes(b"\x00\xff\xfe")))
+
     # usage errors (click), any command
     add("usage-missing-argument", Case("modal", "missing argument", args=[]))
     add("usage-misspelt-option", Case("modal", "--out", args=["{cfg}", "--outt", "{out}"],
@@ -415,7 +433,7 @@ def _prepare(case: Case, tmp_path: Path) -> tuple[list[str], Path]:
     """Write the case's files into ``tmp_path``; return the argv and the --out directory."""
     cfg = tmp_path / case.cfg_name
     if case.config is not None:
-        cfg.write_text(tomli_w.dumps(case.config), encoding="utf-8")
+        cfg.write_text(tomli_w.dumps(case.config).replace("{tmp}", str(tmp_path)), encoding="utf-8")
     elif case.text is not None:
         cfg.write_text(case.text, encoding="utf-8")
     elif case.raw is not None:

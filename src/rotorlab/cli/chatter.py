@@ -337,7 +337,7 @@ def register(app: typer.Typer) -> None:
         config: Path = typer.Argument(..., help="TOML file with [milling] and [cut] tables "
                                       "(optional [regulate], [cnn])."),
         out: Path = typer.Option(Path("results/chatter"), "--out", help="Output directory."),
-        workers: int = typer.Option(1, "--workers", help="Sweep worker processes for the CNN grid."),
+        workers: int = typer.Option(1, "--workers", min=1, help="Sweep worker processes for the CNN grid."),
         yes: bool = typer.Option(False, "--yes", help=budget.YES_HELP),
     ):
         check_out_dir(out)

@@ -8,6 +8,7 @@ into ``--out``. No physics here.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import typer
@@ -31,7 +32,7 @@ def _floats(text: str | None):
     except ValueError as exc:
         raise SignalError(message("The option --criticals", "comma-separated numbers (Hz)",
                                   text, "write e.g. --criticals 34.1,46.7.")) from exc
-    if not vals or min(vals) <= 0:
+    if not vals or not all(math.isfinite(v) and v > 0 for v in vals):
         raise SignalError(message("The option --criticals", "positive frequencies (Hz)", text,
                                   "write e.g. --criticals 34.1,46.7."))
     return vals

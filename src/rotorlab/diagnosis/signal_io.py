@@ -293,6 +293,13 @@ def read_recording(path, *, time_col: str = "time_s", speed_col: str = "speed_hz
         too short a record.
     """
     path = Path(path)
+    if isinstance(pulses_per_rev, bool) or not isinstance(pulses_per_rev, (int, np.integer)) \
+            or pulses_per_rev < 1:
+        raise SignalError(message("The tachometer pulses per revolution", "an integer >= 1",
+                                  pulses_per_rev, "give --ppr 1 (one pulse per revolution)."))
+    if not (np.isfinite(wav_scale) and wav_scale > 0):
+        raise SignalError(message("The WAV scale factor", "a finite number > 0 (m per unit)",
+                                  wav_scale, "give --wav-scale 1e-6 (samples in micrometres)."))
     if not path.is_file():
         raise SignalError(message("The recording", "an existing file",
                                   f"{path} ({'a directory' if path.is_dir() else 'no such file'})",

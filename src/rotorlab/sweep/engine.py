@@ -512,6 +512,10 @@ def run_sweep(func: Callable | str, grid: Grid, store_dir: str | Path, *,
     if batch_size is not None and (not isinstance(batch_size, int) or batch_size < 1):
         raise ParameterError(message("The sweep batch_size", "an integer >= 1 or None",
                                      batch_size, "give e.g. batch_size=20, or leave it out."))
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):  # checked before the store is created
+        raise ParameterError(message("The number of sweep workers", "an integer >= 1", workers,
+                                     "give e.g. workers=2 (--workers 2)."))
     fn, identity = _resolve(func)
     if base is not None:
         base = copy.deepcopy(dict(base))
