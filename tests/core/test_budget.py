@@ -218,3 +218,14 @@ def test_rub_regime_sweep_is_estimated_from_its_steady_run():
     est = check_sweep("rub.regime", grid, base, 2, 1)
     steps = float(est.counts.split("(")[1].split(" steps")[0])
     assert 3186 / 3 < steps < 3 * 3186
+
+
+def test_ballscrew_study_with_a_picosecond_step_is_refused_when_the_spec_is_built():
+    # Regression (issue 16): the design ran for half a minute before the memory error.
+    from rotorlab.machining.ballscrew.spec import BallScrewStudySpec
+
+    t0 = time.perf_counter()
+    with pytest.raises(ParameterError, match="use a larger dt"):
+        BallScrewStudySpec(dt=1e-12)
+    assert time.perf_counter() - t0 < 2.0
+    assert BallScrewStudySpec().dt == 1e-4

@@ -247,4 +247,21 @@ class BallScrewStudySpec(Spec):
         if g[-1] > L:
             raise ParameterError(message("control.position_grid", f"<= length = {L:g} m", g[-1],
                                          "keep the grid between the supports."))
+        self._check_size()
         return self
+
+    def _check_size(self) -> None:
+        """Refuse, when the spec is built, scenarios whose records exhaust the memory.
+
+        The longest scenario (abrupt, full travel or milling) at steps of at most ``dt``:
+        inputs at every half step and states at every step (the simulator may shorten the
+        step further; that is checked again where it runs).
+        """
+        from rotorlab.core import budget
+
+        t_end = max(self.abrupt_duration, self.travel_duration, self.milling_duration)
+        n_steps = t_end / self.dt
+        budget.check(budget.time_steps(
+            f"The ball-screw study ({t_end:g} s scenarios in steps of {self.dt:g} s)",
+            n_steps, 5, "use a larger dt (1e-4 s resolves the ball-screw modes) or shorter "
+            "durations.", stored_values=n_steps * 13, seconds_per_step=4 * 2.2e-7))
