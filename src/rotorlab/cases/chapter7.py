@@ -77,38 +77,41 @@ def _rows(s: dict) -> list[ValidationRow]:
                               f"{crit['at_min']['location_m']:.2f} m, pass {crit['at_min']['pass']:g}",
                               "minimum within 30 %", "agrees" if abs(1e6 * crit["min_critical_depth_m"] / lo - 1) <= 0.3
                               else "differs", "near the chuck the tool (k 2e7 N/m) limits at ~1.2 mm"))
+    fu = c["first_pass_losing_design_depth"]
     for nm in ("velocity", "nominal Hinf", "LPV"):
         d0, d10 = p0[nm], p10[nm]
         ok = d0["stable_at_design_depth"] and d10["stable_at_design_depth"]
         rows.append(ValidationRow("Sec. 7.5 / Figure 7.10", f"{nm}: closed-loop critical depth at 600 rpm, "
                                   "0.3 m, pass 0 / pass 10 (um; 3 shaft modes in brackets)",
-                                  f"{th250:g} um reached with the LPV controller",
-                                  f"{_depth(d0)} ({_um(d0['critical_depth_3_modes_m'])}) / {_depth(d10)} "
-                                  f"({_um(d10['critical_depth_3_modes_m'])})",
-                                  f"stable at {th250:g} um at both passes", "agrees" if (ok == (nm == "LPV") or
-                                                                                          nm == "LPV" and ok) else "differs",
+                                  f"{th250:g} um reached with the LPV controller" if nm == "LPV" else
+                                  f"{nm}: not quantified", f"{_depth(d0)} ({_um(d0['critical_depth_3_modes_m'])}) / "
+                                  f"{_depth(d10)} ({_um(d10['critical_depth_3_modes_m'])})",
+                                  f"stable at {th250:g} um at both passes" if nm == "LPV" else "qualitative",
+                                  ("agrees" if ok else "differs") if nm == "LPV" else "qualitative",
                                   "Exact closed-loop lobes of the delay system with probe, controller, current loop "
-                                  "and negative stiffness in the loop."))
+                                  "and negative stiffness in the loop; 3 shaft modes check spill-over."))
     ver = s["verification"]
     th_pass = thesis_value("chapter7.nominal_hinf_unstable_pass")
-    fu = {k: ver[k]["first_unstable_pass_at_nominal"] for k in ("velocity", "nominal Hinf", "LPV")}
     rows.append(ValidationRow("Sec. 7.5 / Figure 7.10", "first pass at which 250 um is unstable at 0.3 m "
-                              "(frozen-grid, exact lobes at 600 rpm)",
+                              "(exact lobes at 600 rpm, pass scan)",
                               f"nominal H-inf by pass {th_pass:g}; LPV stable at all passes",
                               "; ".join(f"{k}: {'never' if v is None else f'pass {v:g}'}" for k, v in fu.items()),
-                              "LPV never", "agrees" if fu["LPV"] is None and fu["nominal Hinf"] is not None
-                              else "differs",
-                              "Our nominal H-inf (input-disturbance type, designed at pass 0) keeps ||T_hh|| < 1 "
-                              "over the +-8 % frequency shift of the passes; it is the velocity feedback designed at "
-                              "pass 0 that loses 250 um by the later passes. The thesis's nominal controller and "
-                              "weights are not given. Our nominal H-inf does saturate the actuator at pass 10 "
-                              "(see the simulation row)."))
+                              "LPV never; nominal H-inf by pass 10",
+                              "agrees" if fu["LPV"] is None and fu["nominal Hinf"] is not None else "differs",
+                              "Our nominal H-inf (designed at pass 0 on the same plant and weights as the LPV) keeps "
+                              "||T_hh|| < 1 over the +-8 % frequency shift of the passes, so it does not lose "
+                              "stability; the velocity feedback tuned at pass 0 loses 250 um at the later passes. "
+                              "The thesis's nominal controller and weights are not given. Our nominal H-inf "
+                              "saturates the actuator at pass 10 (simulation row)."))
     for nm in ("velocity", "nominal Hinf", "LPV"):
         v = ver[nm]
+        box = (f"; in the LPV range {v['min_gain_in_lpv_range']:.2f} (at {v['at_min_gain_in_lpv_range']['location_m']:.2f} m, "
+               f"pass {v['at_min_gain_in_lpv_range']['pass']:g}), 250 um stable there: {v['stable_at_design_in_lpv_range']}"
+               if "min_gain_in_lpv_range" in v else "")
         rows.append(ValidationRow("Sec. 7.5 (productivity)", f"{nm}: min over tool location x pass of "
                                   "b_cl / b_ol at 600 rpm; max ||T_hh|| at 250 um",
                                   "72 -> 250 um (x3.5) at one point", f"min gain {v['min_gain']:.2f} "
-                                  f"(at {v['at_min_gain']['location_m']:.2f} m, pass {v['at_min_gain']['pass']:g}); "
+                                  f"(at {v['at_min_gain']['location_m']:.2f} m, pass {v['at_min_gain']['pass']:g}){box}; "
                                   f"min closed-loop depth {_um(v['min_critical_depth_m'])} um; max T_hh "
                                   f"{v['max_T_hh']:.2f}", "qualitative", "qualitative",
                                   "the gain is ~1 near the chuck, where the actuator has no authority and the "

@@ -12,9 +12,8 @@ Glue only: the physics and the compiled loop are :mod:`rotorlab.machining.cuttin
 
 :func:`simulate_point` runs one controller at one frozen point (the thesis's Figure 7.10
 cases: first and tenth pass at 0.2 m from the right end). :func:`simulate_pass` runs a whole
-pass as consecutive segments along the shaft (plant, LPV controller and depth per segment,
-the structure state carried over; the controller state restarts each segment, which the
-slowly varying LPV interpolation makes a small perturbation).
+pass in one run with the tool moving along the shaft: plant, LPV controller and width of cut
+scheduled on the tool location.
 """
 
 from __future__ import annotations
@@ -77,61 +76,74 @@ def simulate_point(spec: TurningControlSpec, controller, pass_number: float, loc
                             seed=sim.seed, steps_per_rev=sim.steps_per_rev, record_every=sim.record_every, **kw)
 
 
-def simulate_pass(spec: TurningControlSpec, controller, pass_number: float, n_segments: int = 20,
-                  n_revs: int | None = None) -> dict:
-    """A pass along the shaft in ``n_segments`` frozen segments (tool toward the chuck).
+def simulate_pass(spec: TurningControlSpec, controller, pass_number: float, n_grid: int = 41,
+                  n_revs: int | None = None, record_every: int | None = None):
+    """A whole pass along the shaft in one run: tool moving toward the chuck at ``feed`` per rev.
 
-    The depth is the design depth where the step still has stock for this pass and zero
-    elsewhere (the last step of the thesis's shaft is not turned).
+    The plant (structure at each tool location), the controller (LPV: the interpolated
+    controller at each location; fixed ones unscheduled) and the width of cut (the design
+    depth where the step still has stock for this pass, zero on the unturned last step) are
+    tables on ``n_grid`` tool locations, interpolated by the simulator as the tool moves
+    (``schedule_fn``: location versus time).
+
+    Parameters
+    ----------
+    spec : TurningControlSpec
+    controller : TurningController or None
+    pass_number : float
+        Pass in progress.
+    n_grid : int
+        Locations of the schedule tables.
+    n_revs : int, optional
+        Revolutions (default: the whole traverse from the start location to 2 % of the length).
+    record_every : int, optional
+        Decimation of the records (default ``simulation.record_every x 20``).
 
     Returns
     -------
-    dict
-        ``segments``: per segment ``location_m``, ``depth_m`` and the simulator summary;
-        ``diverged`` (bool), ``peak_force_n``, ``peak_current_a``, ``peak_voltage_v``,
-        ``wall_time_s``.
+    rotorlab.machining.cutting_sim.CuttingSimResult
     """
-    import time
+    from rotorlab.machining.cutting_sim import CuttingPlant, SampledController, simulate_cutting
 
-    from rotorlab.machining.cutting_sim import simulate_cutting
-
-    t0 = time.perf_counter()
     L = float(sum(spec.shaft.step_lengths))
     edges = np.concatenate([[0.0], np.cumsum(spec.shaft.step_lengths)])
-    stock = spec.stock_per_pass()
-    cut = [i for i, st in enumerate(stock) if st > 0]
-    x_end = float(edges[max(cut) + 1]) if cut else 0.0
-    start = min(spec.simulation.start_location or x_end, L)
-    rev_total = int(n_revs or round((start - 0.02 * L) / spec.feed))
-    xs = np.linspace(start, 0.02 * L, n_segments + 1)
-    revs = np.diff(np.linspace(0, rev_total, n_segments + 1).round().astype(int))
+    stock = np.asarray(spec.stock_per_pass())
+    cut = np.nonzero(stock > 0)[0]
+    x_end = float(edges[cut.max() + 1]) if cut.size else 0.0
+    start = float(spec.simulation.start_location if spec.simulation.start_location is not None else x_end)
+    stop = 0.02 * L
+    if start <= stop:
+        from rotorlab.core.errors import ParameterError, message
+
+        raise ParameterError(message("The pass start location", f"beyond {stop:g} m from the chuck", start,
+                                     "give simulation.start_location on the shaft."))
+    grid = np.linspace(stop, start, int(n_grid))
+    plants, geom = [], None
+    for x in grid:
+        pl, g = _plant_geom(spec, pass_number, float(x))
+        plants.append(pl)
+        geom = geom or g
+    plant = CuttingPlant.stack(plants, grid)
+    idx = np.clip(np.searchsorted(edges, grid, side="right") - 1, 0, stock.size - 1)
+    scale = np.minimum(stock[idx] / spec.design_depth, 1.0)
+    rev_s = 60.0 / spec.speed_rpm
+    nr = int(n_revs or round((start - stop) / spec.feed))
+    v = spec.feed / rev_s                                          # tool speed (m/s)
+
+    def s_of_t(t):
+        return np.clip(start - v * np.asarray(t, float), stop, start)
+
+    kw = {}
+    if controller is not None:
+        if controller.scheduled:
+            ctrl = SampledController.stack([sampled_controller(spec, controller.at_si(pass_number, float(x)))
+                                            for x in grid], grid)
+        else:
+            ctrl = sampled_controller(spec, controller.at_si(pass_number, spec.nominal_location))
+        kw = {"controller": ctrl, "actuator": actuator_loop(spec)}
     sim = spec.simulation
-    x0 = None
-    out = {"segments": [], "diverged": False}
-    peaks = {"f_act_n": 0.0, "current_a": 0.0, "voltage_v": 0.0}
-    for a, b, nr in zip(xs[:-1], xs[1:], revs, strict=True):
-        xm = 0.5 * (a + b)
-        i = int(np.clip(np.searchsorted(edges, xm, side="right") - 1, 0, len(stock) - 1))
-        depth = min(spec.design_depth, stock[i])
-        plant, geom = _plant_geom(spec, pass_number, xm)
-        kw = {}
-        if controller is not None:
-            kw = {"controller": sampled_controller(spec, controller.at_si(pass_number, xm)),
-                  "actuator": actuator_loop(spec)}
-        res = simulate_cutting(plant, geom, spec.speed_rpm, max(depth, 0.0), spec.feed, n_revs=max(int(nr), 1),
-                               noise_std=spec.sensor.noise_std if controller else 0.0, seed=sim.seed,
-                               steps_per_rev=sim.steps_per_rev, record_every=sim.record_every * 10, x0=x0, **kw)
-        sm = res.summary()
-        out["segments"].append({"location_m": float(xm), "depth_m": float(depth), "n_revs": int(nr),
-                                "diverged": bool(sm.get("diverged")), "chatter": sm.get("chatter")})
-        for k in peaks:
-            if k in res.data:
-                peaks[k] = max(peaks[k], float(np.nanmax(np.abs(res.data[k].values))))
-        if sm.get("diverged"):
-            out["diverged"] = True
-            break
-        x0 = getattr(res, "final_state", None)
-    out.update({"peak_force_n": peaks["f_act_n"], "peak_current_a": peaks["current_a"],
-                "peak_voltage_v": peaks["voltage_v"], "wall_time_s": time.perf_counter() - t0,
-                "n_revs": int(sum(s["n_revs"] for s in out["segments"]))})
-    return out
+    return simulate_cutting(plant, geom, spec.speed_rpm, spec.design_depth, spec.feed, n_revs=nr,
+                            noise_std=spec.sensor.noise_std if controller is not None else 0.0, seed=sim.seed,
+                            steps_per_rev=sim.steps_per_rev,
+                            record_every=record_every or sim.record_every * 20, schedule_fn=s_of_t,
+                            depth_scale=scale, **kw)

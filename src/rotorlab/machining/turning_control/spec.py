@@ -128,7 +128,7 @@ class DesignSpec(Spec):
     fit_passes: Annotated[int, Field(ge=2, le=41)] = 11
     fit_locations: Annotated[int, Field(ge=3, le=101)] = 17
     verify_passes: Annotated[int, Field(ge=2, le=101)] = 11
-    verify_locations: Annotated[int, Field(ge=3, le=201)] = 13
+    verify_locations: Annotated[int, Field(ge=3, le=201)] = 9
     pade_tolerance: Annotated[float, Field(gt=0, lt=1)] = 0.1
     pade_max_order: Annotated[int, Field(ge=1, le=20)] = 8
 

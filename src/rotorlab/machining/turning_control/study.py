@@ -197,7 +197,19 @@ def run_turning_study(spec: TurningControlSpec, quick: bool = False, simulate: b
                        "critical_depth_3_modes_m": float(three["depth_m"][0]),
                        "stable_at_design_depth": bool(min(one["depth_m"][0], three["depth_m"][0]) > spec.design_depth)}
         case[f"pass {p:g}"] = row
-    summ["case"] = {"speed_rpm": spec.speed_rpm, "location_m": x0, "design_depth_m": spec.design_depth, **case}
+    # the first pass at which the design depth is lost at the nominal location (pass scan)
+    scan = np.arange(0.0, spec.shaft.n_passes + 0.5, 2.0 if quick else 1.0)
+    first = {}
+    for nm in ["open loop", *ctl]:
+        first[nm] = None
+        for p in scan:
+            Ksi = None if nm == "open loop" else ctl[nm].at_si(p, x0)
+            d = _verify.critical_depths(_verify.engine_model(spec, p, x0, Ksi), [spec.speed_rpm], spec.depth_max)
+            if d["depth_m"][0] <= spec.design_depth:
+                first[nm] = float(p)
+                break
+    summ["case"] = {"speed_rpm": spec.speed_rpm, "location_m": x0, "design_depth_m": spec.design_depth, **case,
+                    "first_pass_losing_design_depth": first, "passes_scanned": scan.tolist()}
     tick("case", t)
     # -- closed-loop lobes (exact), checked by spectral collocation ---------------------------
     t = time.perf_counter()
@@ -247,5 +259,23 @@ def run_turning_study(spec: TurningControlSpec, quick: bool = False, simulate: b
                         coords={"run": list(runs), "time_s": tt})
         res["time_responses"] = TimeResponses(ds)
         tick("simulation", t)
+        # a pass with the tool moving along the shaft (scheduled plant, LPV controller, stock)
+        from rotorlab.machining.turning_control.simulate import simulate_pass
+
+        t = time.perf_counter()
+        p_last = float(spec.shaft.n_passes)
+        sp = spec if not quick else spec.replace(simulation=spec.simulation.replace(
+            start_location=min(spec.nominal_location + 0.03, float(sum(spec.shaft.step_lengths)))))
+        nrev = 300 if quick else None
+        pas = simulate_pass(sp, ctl["LPV"], p_last, n_revs=nrev)
+        res["pass_lpv"] = pas
+        sm = pas.summary()
+        summ["pass_simulation"] = {"controller": "LPV", "pass": p_last, "n_revs": int(sm.get("simulated_s", 0) / spec.delay_s),
+                                   "wall_time_s": round(time.perf_counter() - t, 2),
+                                   **{k: sm.get(k) for k in ("diverged", "chatter", "peak_force_n", "rms_force_n",
+                                                             "peak_current_a", "peak_voltage_v", "saturation_fraction",
+                                                             "surface_error_std_m", "surface_peak_to_valley_m",
+                                                             "current_peak_over_limit", "voltage_peak_over_limit")}}
+        tick("pass simulation", t)
     summ["timings_s"]["total"] = round(time.perf_counter() - t0, 2)
     return TurningStudy(jsonable(summ), res, ctl)

@@ -131,6 +131,7 @@ class VerificationResult(Result):
                 "at_min_gain": {"pass": float(ds["pass_number"].values[i[0]]),
                                 "location_m": float(ds["location_m"].values[i[1]])},
                 "stable_at_design_everywhere": bool(np.all(sel["stable_at_design"].values)),
+                **_in_box(ds, sel),
                 "first_unstable_pass_at_nominal": _first_unstable(ds, c),
             }
         return jsonable(out)
@@ -155,6 +156,19 @@ class VerificationResult(Result):
             a.set_xlabel("tool location (m from chuck)")
             a.set_ylabel("pass")
         return ax
+
+
+def _in_box(ds, sel):
+    lo, hi = ds.attrs.get("location_range_m", (-np.inf, np.inf))
+    m = (ds["location_m"].values >= lo) & (ds["location_m"].values <= hi)
+    if not m.any():
+        return {}
+    g = sel["gain"].values[:, m]
+    i = np.unravel_index(np.nanargmin(g), g.shape)
+    return {"min_gain_in_lpv_range": float(g[i]),
+            "at_min_gain_in_lpv_range": {"pass": float(ds["pass_number"].values[i[0]]),
+                                         "location_m": float(ds["location_m"].values[m][i[1]])},
+            "stable_at_design_in_lpv_range": bool(np.all(sel["stable_at_design"].values[:, m]))}
 
 
 def _first_unstable(ds, c):
@@ -218,7 +232,8 @@ def verify_grid(spec: TurningControlSpec, controllers: dict[str, TurningControll
                               (crit > spec.design_depth).astype(np.int8))},
         coords={"controller": names, "pass_number": ps, "location_m": xs},
         attrs={"speed_rpm": spec.speed_rpm, "design_depth_m": spec.design_depth,
-               "depth_max_m": spec.depth_max, "nominal_location_m": spec.nominal_location})
+               "depth_max_m": spec.depth_max, "nominal_location_m": spec.nominal_location,
+               "location_range_m": list(spec.location_range)})
     return VerificationResult(ds)
 
 
