@@ -70,7 +70,7 @@ class Evaluator:
                                duration_s=s.design_duration_s if duration_s is None else duration_s,
                                actuator=s.actuator_spec(), actuator_mode=s.actuator_mode,
                                sample_rate_hz=s.sample_rate_hz, steps_per_rev=s.steps_per_rev,
-                               force_tolerance=s.fopd.force_tolerance)
+                               force_tolerance=s.fopd.force_tolerance, noise_std=s.noise_std, seed=s.seed)
 
     def cost(self, ctrl: Controller) -> tuple[float, dict]:
         """Penalised cost (N) and the record of one candidate."""

@@ -294,7 +294,8 @@ def run_boring_study(spec: BoringControlSpec, quick: bool = False) -> BoringStud
     proc = ev.proc.replace(eccentricity={})
     r_ecc = simulate_boring(proc, ctrls["pd"], speed_rpm=spec.speed_rpm, depth=spec.depth, feed=spec.feed,
                             duration_s=spec.duration_s, actuator=spec.actuator_spec(),
-                            actuator_mode=spec.actuator_mode, sample_rate_hz=spec.sample_rate_hz)
+                            actuator_mode=spec.actuator_mode, sample_rate_hz=spec.sample_rate_hz,
+                            noise_std=spec.noise_std, seed=spec.seed)
     late = _fluctuation(r_ecc, 0.5 * spec.duration_s)
     d_ecc = r_ecc.data
     tt = d_ecc["time_s"].values
@@ -322,7 +323,8 @@ def run_boring_study(spec: BoringControlSpec, quick: bool = False) -> BoringStud
                 c = Controller("pd", 0.0, f * g["kd"], filter_hz=fz)
                 r = simulate_boring(proc, c, speed_rpm=spec.rb.speed_rpm, depth=spec.rb.depth, feed=spec.rb.feed,
                                     duration_s=spec.duration_s, actuator=spec.actuator_spec(),
-                                    actuator_mode=spec.actuator_mode, sample_rate_hz=spec.sample_rate_hz)
+                                    actuator_mode=spec.actuator_mode, sample_rate_hz=spec.sample_rate_hz,
+                                    noise_std=spec.noise_std, seed=spec.seed)
                 m = response_metrics(r, spec.settle_time_s)
                 scan.append((m["peak_force_n"], f, c, r, m))
             _, f, c, r, m = min(scan, key=lambda z: z[0])
