@@ -44,6 +44,7 @@ BUNDLED = {
     "ballscrew": "ballscrew_chapter6.toml",
     "chatter": "chatter_chapter9.toml",
     "boring": "boring_chapter8.toml",
+    "turning": "turning_chapter7.toml",
     "sweep": None,  # written by _sweep_cfg (its base is the run-up config)
 }
 #: A numeric entry of each command's config, for the inf / nan cases.
@@ -56,6 +57,7 @@ NUMBER = {
     "ballscrew": "ballscrew.immersion",
     "chatter": "milling.kt",
     "boring": "boring.duration_s",
+    "turning": "turning.shaft.coefficients.kt",
     "sweep": "base.runup.rtol",
 }
 COMMANDS = [c for c in BUNDLED if c in {cmd.name for cmd in app.registered_commands}]
@@ -291,6 +293,12 @@ def _specific() -> list:
         add("negative-depth", _mut("boring", "depth", ("set", "boring.depth", "-0.6 mm")))
         add("misspelt-key", _mut("boring", "speed_rpm", ("ren", "boring.speed_rpm", "speed_rp")))
 
+    # turning (the command of the turning control study)
+    if "turning" in COMMANDS:
+        add("negative-design-depth", _mut("turning", "design_depth", ("set", "turning.design_depth", "-250 um")))
+        add("misspelt-key", _mut("turning", "speed_rpm", ("ren", "turning.speed_rpm", "speed_rp")))
+        add("misspelt-top-table", _mut("turning", "rename [turnig] to [turning]", ("ren", "turning", "turnig")))
+
     # sweep
     add("no-sweep-table", Case("sweep", "[sweep]", config={"base": _sweep_cfg()["base"]}))
     add("unknown-analysis", _mut("sweep", "analysis", ("set", "sweep.analysis", "runupp")))
@@ -478,7 +486,7 @@ def test_catalogue_is_large_and_covers_every_command():
     assert len(CASES) >= 150, len(CASES)
     covered = {p.values[0].command for p in CASES}
     registered = {cmd.name for cmd in app.registered_commands}
-    assert registered <= covered | {"turning"}, registered - covered
+    assert registered <= covered, registered - covered
 
 
 def _entry_point() -> list[str]:

@@ -127,8 +127,43 @@ def _plain_brackets() -> None:
                 param.default.help = param.default.help.replace("\\[", "[")
 
 
+def _check_outputs_first() -> None:
+    """Every command with an ``--out`` directory (or ``--validation-md`` file) checks it before
+    any work: an existing file, a path through a file or an unwritable place is one error
+    (exit 2) at once, not a failure after the computation."""
+    import functools
+    import inspect
+
+    from rotorlab.cli.common import INPUT_ERRORS, check_out_dir, check_out_file, fail
+
+    for info in app.registered_commands:
+        cb = info.callback
+        if cb is None or getattr(cb, "_outputs_checked", False):
+            continue
+        sig = inspect.signature(cb)
+        if not {"out", "validation_md"} & set(sig.parameters):
+            continue
+
+        def make(cb, sig):
+            @functools.wraps(cb)
+            def wrapper(*args, **kwargs):
+                given = sig.bind_partial(*args, **kwargs).arguments
+                try:
+                    check_out_dir(given.get("out"))
+                    check_out_file(given.get("validation_md"), "--validation-md")
+                except INPUT_ERRORS as exc:
+                    fail(str(exc), 2)
+                return cb(*args, **kwargs)
+
+            wrapper._outputs_checked = True
+            return wrapper
+
+        info.callback = make(cb, sig)
+
+
 _register_all()
 _plain_brackets()
+_check_outputs_first()
 
 
 def main() -> None:  # pragma: no cover - thin wrapper
