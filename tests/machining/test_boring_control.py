@@ -187,3 +187,20 @@ def test_unstabilisable_design_raises_instead_of_returning():
     spec = BoringControlSpec(pd={"kd_max": 1e3, "kp_max": 0.0, "n_grid": 3}, max_evaluations=5)
     with pytest.raises(UnstableError, match="kd_max"):
         design_pd(spec)
+
+
+@pytest.mark.parametrize("form, depth", [("thesis", 1.36e-3), ("rotating", 0.24e-3)])
+def test_simulated_rb_growth_per_revolution_equals_engine_multiplier(form, depth):
+    # Reference: second method -- the engine's dominant monodromy multiplier of the periodic
+    # RB model against the shared cutting simulator fed with our geometry tables: the
+    # once-per-revolution samples, differenced to remove the periodic forced part, grow by |mu|.
+    from rotorlab.machining.boring_control.simulate import simulate_boring
+
+    sp = SB.replace(rotating=True, rb_frame=form)
+    mu = abs(multipliers(boring_model(sp), 600.0, depth, order=120)[0])
+    r = simulate_boring(sp, None, speed_rpm=600.0, depth=depth, feed=5e-6, duration_s=12.0, steps_per_rev=2000)
+    D = np.linalg.norm(np.diff(r.data["rev_d_start_m"].values, axis=0), axis=1)
+    k = np.arange(D.size)
+    g = np.exp(np.polyfit(k[k >= 40], np.log(D[k >= 40]), 1)[0])
+    assert mu > 1.0
+    assert g == pytest.approx(mu, rel=3e-3)

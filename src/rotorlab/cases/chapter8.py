@@ -160,6 +160,15 @@ def rows_from_summary(s: dict) -> list[ValidationRow]:
                      _rel_status(rb_th, t, 0.15), "the thesis's number needs its chip form (eq 8.17-8.18: the chip "
                      "along the fixed x axis while the forces rotate); with the chip along the rotating "
                      "cutting direction the RB is no deeper than the SB"))
+    rl = ol.get("rb_lobes")
+    if rl:
+        th_l = np.asarray(rl["RB thesis chip form"]["critical_depth_m"])
+        co_l = np.asarray(rl["RB consistent chip form"]["critical_depth_m"])
+        rows.append(_row("Figure 8.14", "RB open-loop lobes 400-1200 rpm, RB / SB critical depth (range over speed)",
+                         "stability margins for RB much higher than for SB",
+                         f"thesis form {np.nanmin(th_l / nom):.1f}-{np.nanmax(th_l / nom):.1f} x; consistent form "
+                         f"{np.nanmin(co_l / nom):.2f}-{np.nanmax(co_l / nom):.2f} x", "qualitative",
+                         "qualitative", "the thesis form alone makes the RB much deeper"))
     inc = 100 * (ol["rb_thesis_form_m"] / ol["sb_at_rb_speed_m"] - 1)
     inc_c = 100 * (ol["rb_consistent_form_m"] / ol["sb_at_rb_speed_m"] - 1)
     rows.append(_row("Section 8.6.2 (a)", "RB vs SB critical depth at 600 rpm (increase, %)",
@@ -244,8 +253,8 @@ def write_figures(study, rep: Report, out: Path | None = None) -> None:
     """Lobes, SB force/displacement responses and RB responses into ``rep``."""
     import matplotlib.pyplot as plt
 
-    for key, cap in (("lobes", "SB open-loop critical (minimum) depth with the exact additive bore error "
-                      "(Figure 8.11)."),
+    for key, cap in (("lobes", "Open-loop critical (minimum) depth: SB with the exact additive bore error "
+                      "(Figure 8.11) and RB under the thesis and the consistent chip forms (Figure 8.14)."),
                      ("sb_responses", "SB at 0.6 mm, 20 um/rev: actuator force and tip deflection of the three "
                       "designs and of PD^lambda with lambda = 0.2 (Figures 8.9, 8.13)."),
                      ("rb_responses", "RB at 1.6 mm, 5 um/rev, PD: actuator force and tip deflection "

@@ -42,7 +42,8 @@ __all__ = ["BoringStudy", "BoringLobes", "run_boring_study", "rb_least_gain"]
 
 
 class BoringLobes(Result):
-    """Open-loop critical depth (m) versus speed (rpm) for the SB cases (``case`` coordinate)."""
+    """Open-loop critical depth (m) versus speed (rpm): SB without/with bore errors, RB under both
+    chip forms (``case`` coordinate)."""
 
     def summary(self) -> dict:
         d = self.data["critical_depth_m"]
@@ -59,7 +60,7 @@ class BoringLobes(Result):
             _, ax = plt.subplots(figsize=(7, 4))
         d = self.data["critical_depth_m"]
         for c in d["case"].values:
-            ax.plot(d["speed_rpm"].values, 1e3 * d.sel(case=c).values, ".-", ms=3, label=str(c))
+            ax.semilogy(d["speed_rpm"].values, 1e3 * d.sel(case=c).values, ".-", ms=3, label=str(c))
         ax.set_xlabel("spindle speed (rpm)")
         ax.set_ylabel("critical (minimum) depth (mm)")
         ax.legend(fontsize=7)
@@ -125,6 +126,14 @@ def _lobes(spec: BoringControlSpec, quick: bool) -> BoringLobes:
     for name, kw in (("ovality 100/99.9 mm", {"ovality": {}}), ("eccentricity 0.05 mm", {"eccentricity": {}})):
         m = boring_model(sb.replace(**kw))
         cases[name] = lobes(m, speeds, 0.005, method="spectral", n_scan=8, rtol=1e-4).data["min_depth_m"].values
+    # Figure 8.14: the rotating bar, thesis chip form (periodic, spectral) and consistent form
+    # (exact, autonomous in the rotating frame)
+    from rotorlab.machining.boring import rotating_frame_critical_depth
+
+    rb = sb.replace(rotating=True)
+    cases["RB thesis chip form"] = lobes(boring_model(rb.replace(rb_frame="thesis")), speeds, spec.rb.depth_max,
+                                         method="spectral", n_scan=8, rtol=1e-4).data["min_depth_m"].values
+    cases["RB consistent chip form"] = rotating_frame_critical_depth(rb.replace(rb_frame="rotating"), speeds)[0]
     ds = xr.Dataset({"critical_depth_m": (("case", "speed_rpm"), np.array(list(cases.values())))},
                     coords={"case": list(cases), "speed_rpm": speeds})
     return BoringLobes(ds)
@@ -218,7 +227,11 @@ def run_boring_study(spec: BoringControlSpec, quick: bool = False) -> BoringStud
         "sb_at_rb_speed_m": sb_at_rb,
         "rb_thesis_form_m": float(rb_th), "rb_consistent_form_m": float(rb_cons),
         "bore_error": {str(c): {"speeds_rpm": d["speed_rpm"].values.tolist(),
-                                "critical_depth_m": d.sel(case=c).values.tolist()} for c in d["case"].values},
+                                "critical_depth_m": d.sel(case=c).values.tolist()} for c in d["case"].values
+                       if not str(c).startswith("RB")},
+        "rb_lobes": {str(c): {"speeds_rpm": d["speed_rpm"].values.tolist(),
+                              "critical_depth_m": d.sel(case=c).values.tolist()} for c in d["case"].values
+                     if str(c).startswith("RB")},
     }
     timings["open_loop"] = time.perf_counter() - t0
     # 2. designs
