@@ -67,9 +67,10 @@ def _rows(s: dict) -> list[ValidationRow]:
                               "the first pass (35/30/25/20/15 mm)", "30 %",
                               "agrees" if abs(ol10 / th72 - 1) <= 0.3 else "differs",
                               "Exact D-subdivision of eq 7.23 (one shaft mode; 3 modes change it < 1 %). The thesis "
-                              "does not say at which pass its 72 um holds; ours matches at the 10th. It scales with "
-                              "the assumed shaft damping (0.02) and with Kn (1544e6; 544e6 raises it), supports "
-                              "clamped-pinned assumed."))
+                              "does not say at which pass its 72 um holds; ours matches at the 10th. Assumed: shaft "
+                              "damping 0.02, Kn 1544e6, chuck clamped / tailstock pinned. Pass 0 / pass 10 with "
+                              + "; ".join(f"{k}: {_um(a)} / {_um(b)} um" for k, (a, b) in s.get("sensitivity", {}).items())
+                              + "."))
     crit = s["verification"]["open loop"]
     lo, hi = thesis_value("chapter7.critical_depth_range_um")
     rows.append(ValidationRow("Figure 7.5", "open-loop critical depth along the shaft, all passes (um)",
@@ -110,12 +111,15 @@ def _rows(s: dict) -> list[ValidationRow]:
                if "min_gain_in_lpv_range" in v else "")
         rows.append(ValidationRow("Sec. 7.5 (productivity)", f"{nm}: min over tool location x pass of "
                                   "b_cl / b_ol at 600 rpm; max ||T_hh|| at 250 um",
-                                  "72 -> 250 um (x3.5) at one point", f"min gain {v['min_gain']:.2f} "
+                                  "72 -> 250 um (x3.5) at one point", f"depth stable along the whole shaft, closed/open "
+                                  f"loop, min over passes {v['min_pass_gain']:.1f}x; min local gain where the open loop "
+                                  f"fails 250 um {v['min_gain_where_needed'] or float('nan'):.2f}; min local gain "
+                                  f"{v['min_gain']:.2f} "
                                   f"(at {v['at_min_gain']['location_m']:.2f} m, pass {v['at_min_gain']['pass']:g}){box}; "
                                   f"min closed-loop depth {_um(v['min_critical_depth_m'])} um; max T_hh "
                                   f"{v['max_T_hh']:.2f}", "qualitative", "qualitative",
-                                  "the gain is ~1 near the chuck, where the actuator has no authority and the "
-                                  "tool limits the depth; see the productivity map"))
+                                  "the local gain is ~1 near the chuck and the tailstock, where the actuator has no "
+                                  "authority and the tool or the stiff shaft limits the depth; see the map"))
     sim = s.get("simulation", {}).get("runs", {})
     act = s["actuator"]
     if sim:
@@ -206,6 +210,20 @@ def _bode(study, report, outdir):
     plt.close(fig)
 
 
+def _sensitivity(spec) -> dict:
+    """Open-loop critical depth at 600 rpm, 0.3 m, pass 0 / 10 under the assumptions' variants."""
+    from rotorlab.machining.turning_control.verify import critical_depths, engine_model
+
+    out = {}
+    for name, sh in (("Kn 544e6", spec.shaft.replace(coefficients=spec.shaft.coefficients.replace(kn=544e6))),
+                     ("shaft damping 0.01", spec.shaft.replace(shaft_damping_ratio=0.01)),
+                     ("both ends pinned", spec.shaft.replace(left_end="pinned"))):
+        sp = spec.replace(shaft=sh)
+        out[name] = [float(critical_depths(engine_model(sp, p, spec.nominal_location, None), [spec.speed_rpm],
+                                           spec.depth_max)["depth_m"][0]) for p in (0.0, float(sh.n_passes))]
+    return out
+
+
 def run(outdir: str | Path, *, quick: bool = False) -> CaseOutput:
     """Run the chapter-7 case study, writing data files into ``outdir``.
 
@@ -225,6 +243,7 @@ def run(outdir: str | Path, *, quick: bool = False) -> CaseOutput:
     with single_threaded():
         study = run_turning_study(spec, quick=quick)
     study.summary["_spec"] = spec.to_dict()
+    study.summary["sensitivity"] = _sensitivity(spec)
     report = Report("Chapter 7 — active chatter control in turning of a flexible stepped shaft")
     report.section("Choices", __doc__.split("Engineering choices")[1])
     write_figures(study, report, outdir)

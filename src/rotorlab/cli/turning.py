@@ -47,7 +47,7 @@ def _run(config: Path, out: Path, quick: bool) -> dict:
         rep.table([{"pass": p, **{k: f"{1e6 * v['critical_depth_m']:.0f} um"
                                   + (" (stable up to depth_max)" if v["stable_up_to_depth_max"] else "")
                                   for k, v in row.items()}}
-                   for p, row in summary["case"].items() if p.startswith("pass")])
+                   for p, row in summary["case"].items() if p.startswith("pass ")])
         write_figures(study, rep)
         rep.write(stage / "report.html")
     return summary
@@ -65,5 +65,5 @@ def register(app: typer.Typer) -> None:
     ):
         s = _run(config, out, quick)
         echo_summary({"critical_depth_um": {p: {k: round(1e6 * v["critical_depth_m"]) for k, v in row.items()}
-                                            for p, row in s["case"].items() if p.startswith("pass")},
+                                            for p, row in s["case"].items() if p.startswith("pass ")},
                       "out": str(out)})

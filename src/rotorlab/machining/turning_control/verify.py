@@ -132,6 +132,7 @@ class VerificationResult(Result):
                                 "location_m": float(ds["location_m"].values[i[1]])},
                 "stable_at_design_everywhere": bool(np.all(sel["stable_at_design"].values)),
                 **_in_box(ds, sel),
+                **_pass_productivity(ds, sel),
                 "first_unstable_pass_at_nominal": _first_unstable(ds, c),
             }
         return jsonable(out)
@@ -156,6 +157,19 @@ class VerificationResult(Result):
             a.set_xlabel("tool location (m from chuck)")
             a.set_ylabel("pass")
         return ax
+
+
+def _pass_productivity(ds, sel):
+    """Per pass: the depth stable along the whole shaft, closed / open loop, and where the
+    open loop needs control (b_ol < design depth) the smallest local gain."""
+    ol = ds["critical_depth_m"].sel(controller="open loop").values
+    cl = sel["critical_depth_m"].values
+    per_pass = cl.min(axis=1) / ol.min(axis=1)
+    need = ol < ds.attrs["design_depth_m"]
+    g_need = sel["gain"].values[need]
+    return {"pass_gain": per_pass.tolist(), "min_pass_gain": float(per_pass.min()),
+            "min_gain_where_needed": float(g_need.min()) if g_need.size else None,
+            "whole_pass_depth_m": cl.min(axis=1).tolist()}
 
 
 def _in_box(ds, sel):
