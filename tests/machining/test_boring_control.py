@@ -67,7 +67,12 @@ def test_rb_thesis_form_is_much_deeper_than_the_consistent_form():
     assert a > 4 * c
 
 
-@pytest.mark.parametrize("ctrl", [Controller("pd", 0.0, 2.5e4), Controller("fopd", 5e4, 1.2e6, 0.5)])
+_WF = 2 * np.pi * 1000.0
+_LEAD = Controller("loop_shaping", K=(np.array([[-_WF]]), np.array([[1.0]]), np.array([[-2.5e4 * _WF**2]]),
+                                      np.array([[2.5e4 * _WF]])))       # kd s / (1 + s / w_f), rational path
+
+
+@pytest.mark.parametrize("ctrl", [Controller("pd", 0.0, 2.5e4), Controller("fopd", 5e4, 1.2e6, 0.5), _LEAD])
 def test_exact_sb_stability_matches_engine_multipliers(ctrl):
     # Reference: second method -- the engine's spectral monodromy with the rational controller
     # (Oustaloup for s^lam) straddles the critical depth of the exact argument-principle test.
