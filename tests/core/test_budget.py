@@ -229,3 +229,19 @@ def test_ballscrew_study_with_a_picosecond_step_is_refused_when_the_spec_is_buil
         BallScrewStudySpec(dt=1e-12)
     assert time.perf_counter() - t0 < 2.0
     assert BallScrewStudySpec().dt == 1e-4
+
+
+def test_modal_sweep_of_huge_meshes_is_refused_before_any_point():
+    from rotorlab.sweep import Grid
+    from rotorlab.sweep.cost import check_sweep
+
+    base = {"rotor": {"material": {"rho": 7800.0, "E": 2.1e11, "nu": 0.3},
+                      "shaft": [{"length": 1.0, "diameter": 0.05, "n_elements": 6}],
+                      "bearings": [{"name": "b1", "position": 0.0, "kxx": 1e9},
+                                   {"name": "b2", "position": 1.0, "kxx": 1e9}]},
+            "modal": {"n_modes": 2}}
+    grid = Grid({"rotor.shaft.0.n_elements": [6, 100_000]})
+    small = check_sweep("modal", Grid({"rotor.shaft.0.n_elements": [6]}), base, 1, 1)
+    assert small.memory_bytes == 6 * 16 * (2 * (4 * 7 + 4)) ** 2  # 6 complex (2 n_dof)^2
+    with pytest.raises(ParameterError, match="memory"):  # the grid's last point decides
+        check_sweep("modal", grid, base, 2, 1)

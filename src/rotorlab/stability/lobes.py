@@ -578,7 +578,7 @@ def _check_grid(speeds_rpm, depth_max_m):
 
 
 def estimate_cost(model: RegenerativeModel, n_evaluations: int, method: str, order,
-                  what: str):
+                  what: str, check: bool = True):
     """Rough cost of ``n_evaluations`` stability evaluations (:mod:`rotorlab.core.budget`).
 
     An evaluation is the spectral radius of a monodromy matrix of size ``N``: ``N = d + m
@@ -587,7 +587,8 @@ def estimate_cost(model: RegenerativeModel, n_evaluations: int, method: str, ord
     Springer 2011, ch. 3) and ``N = d p / 2`` for the collocation (``p`` intervals, default
     12), eigenvalues at ``25 N^3`` flop plus ``m`` structured products of ``2 d N^2`` flop.
     Measured on the bundled configs with 40 speeds (semi1, m = 40): 10-20 ms per
-    evaluation against 8.5-29 ms predicted.
+    evaluation against 8.5-29 ms predicted. With ``check`` the policy of
+    :func:`rotorlab.core.budget.check` is applied (else only the estimate is returned).
     """
     from rotorlab.core import budget
 
@@ -601,10 +602,10 @@ def estimate_cost(model: RegenerativeModel, n_evaluations: int, method: str, ord
         m = int(order) if order is not None else 40
         N = d + m * d // 2
     per = (25.0 * N**3 + 2.0 * m * d * N**2) / budget.FLOPS
-    return budget.check(budget.Estimate(
-        what, 6 * 16.0 * N * N, n_evaluations * per,
-        f"{n_evaluations} evaluations of a {N} x {N} monodromy matrix",
-        "use fewer speeds (n_speeds) or depths, or a smaller resolution."))
+    est = budget.Estimate(what, 6 * 16.0 * N * N, n_evaluations * per,
+                          f"{n_evaluations} evaluations of a {N} x {N} monodromy matrix",
+                          "use fewer speeds (n_speeds) or depths, or a smaller resolution.")
+    return budget.check(est) if check else est
 
 
 def lobes(model: RegenerativeModel, speeds_rpm, depth_max_m: float, method: str = "spectral",

@@ -37,16 +37,39 @@ def _rub_regime(config: dict[str, Any]):
     return estimate_runup(setup.model, spec, n_ch, what="A rub-regime point", check=False)
 
 
+def _lobes(config: dict[str, Any]):
+    from rotorlab.stability.lobes import estimate_cost, validate_sweep_config
+
+    model = validate_sweep_config(config)
+    n_speeds = int(config.get("n_speeds", 100))
+    return estimate_cost(model, n_speeds * (int(config.get("n_scan", 8)) + 12),
+                         config.get("method", "spectral"), config.get("order"),
+                         "A lobes point", check=False)
+
+
+def _modal(config: dict[str, Any]):
+    from rotorlab.core import budget
+    from rotorlab.rotor.modal import _sweep_inputs
+
+    spec, _, _ = _sweep_inputs(config)
+    n_dof = 4 * (sum(s.n_elements for s in spec.shaft) + 1) + 2 * len(spec.bearings)
+    return budget.eigen_solves("A modal point", 2 * n_dof, 3,
+                               "use fewer shaft elements (n_elements).")
+
+
 #: Analysis target ("module:function") -> estimator of one point's cost.
 ESTIMATORS: dict[str, Callable[[dict], Any]] = {
     "rotorlab.rotor.runup.config:sweep_metrics": _runup,
     "rotorlab.diagnosis.sweep_points:regime_point": _rub_regime,
+    "rotorlab.stability.lobes:sweep_metrics": _lobes,
+    "rotorlab.rotor.modal:sweep_metrics": _modal,
 }
 
 
 def check_sweep(func, grid, base: Mapping[str, Any] | None, n_todo: int,
                 workers: int | None):
-    """Estimate and check a sweep of ``n_todo`` points (the first grid point stands for all).
+    """Estimate and check a sweep of ``n_todo`` points (the costlier of the first and the last
+    grid point stands for all).
 
     Parameters
     ----------
@@ -84,9 +107,14 @@ def check_sweep(func, grid, base: Mapping[str, Any] | None, n_todo: int,
     est_fn = ESTIMATORS.get(target)
     if est_fn is None:
         return None
-    point = grid.point(0)
-    config = apply_overrides(base, point) if base is not None else unflatten(point.values)
-    one = est_fn(config)
+    ests = []
+    for i in sorted({0, len(grid) - 1}):  # the first and the last point: the grid's corners
+        point = grid.point(i)
+        config = apply_overrides(base, point) if base is not None else unflatten(point.values)
+        ests.append(est_fn(config))
+    one = max(ests, key=lambda e: (e.memory_bytes, e.seconds))
+    one = budget.Estimate(one.what, one.memory_bytes, max(e.seconds for e in ests), one.counts,
+                          one.fix)
     par = workers if workers and workers > 0 else (os.cpu_count() or 1)
     total = one.times(n_todo, parallel=par,
                       what=f"The sweep of {n_todo} points ({par} worker(s))",
