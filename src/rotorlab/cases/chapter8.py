@@ -135,6 +135,16 @@ def rows_from_summary(s: dict) -> list[ValidationRow]:
                          "the thesis gives no settling requirement; without one the optimum sits on the "
                          "stability margin and decays slowly (force after 0.25 s: "
                          f"{100 * so['pd']['settle_ratio']:.0f} % of the peak for PD)"))
+    if "peak_current_a" in r["pd"]:
+        rows.append(_row("Table 8.1", "actuator (40 x 40 mm, 500 turns, gap 1 mm, bias 3 A) at 60 mm: peak control "
+                         "current of the designs (A) and time in saturation",
+                         "a limited actuator size suffices for the SB (sec. 8.1)",
+                         "; ".join(f"{k}: {r[k]['peak_current_a']:.2f} A, {100 * r[k]['saturation_fraction']:.1f} %"
+                                   for k in ("loop_shaping", "pd", "fopd", "fopd_low_lambda")),
+                         "below the 3 A bias (linear range)", "agrees" if all(
+                             r[k]["saturation_fraction"] == 0 for k in ("loop_shaping", "pd", "fopd")) else "differs",
+                         "current mode: the nonlinear force law with the air-gap change at the actuator; the "
+                         "control current saturates at the bias current"))
     pk = {k: r[k]["peak_force_n"] for k in ("loop_shaping", "pd", "fopd")}
     order_ok = pk["fopd"] < pk["pd"] < pk["loop_shaping"]
     rows.append(_row("Section 8.5.4 (b)", "ordering of the peak forces", "LSDP > PD > PD^lambda",
@@ -295,6 +305,7 @@ def run(outdir: str | Path, *, quick: bool = False) -> CaseOutput:
                 "loop shaping, PD and PD^lambda designed by optimisation and verified on the exact delay "
                 "system; time responses through the shared cutting simulator.")
     rep.table([{"controller": k, "peak force (N)": f"{v['peak_force_n']:.1f}",
+                "peak current (A)": f"{v.get('peak_current_a', float('nan')):.2f}",
                 "force std, 2nd half (N)": f"{v['late_std_n']:.2f}",
                 "depth margin": f"{v['stability']['depth_margin']:.2f}"} for k, v in s["responses"].items()])
     write_figures(study, rep, out)

@@ -29,7 +29,8 @@ from rotorlab.machining.boring import bore_error
 from rotorlab.machining.boring_control.plant import BarPlant, Controller, band_pass_abcd
 from rotorlab.machining.spec import BoringSpec
 
-__all__ = ["cutting_plant", "geometry", "sampled_controller", "simulate_boring", "gl_memory"]
+__all__ = ["cutting_plant", "geometry", "sampled_controller", "simulate_boring", "gl_memory",
+           "deflection_bound"]
 
 
 def cutting_plant(plant: BarPlant, filter_hz):
@@ -71,6 +72,13 @@ def geometry(spec: BoringSpec, plant: BarPlant, speed_rpm: float, n_theta: int =
             ch = rot(plant.chip)
     off = bore_error(spec, th) if bore else None
     return ProcessGeometry(ch, f, None, off, np.full(nt, plant.feed_factor), "linear")
+
+
+def deflection_bound(plant: BarPlant, depth: float, feed: float) -> float:
+    """Bound (m) on the measured tip deflection used by the GL memory: twice the first-mode static
+    deflection under the largest static force component in the x-y plane (a step's overshoot)."""
+    F = plant.static_force(depth, feed)
+    return max(2.0 * float(np.abs(F[1:]).max()) * plant.psi1**2 / (2 * np.pi * plant.frequency_hz) ** 2, 1e-9)
 
 
 def gl_memory(ctrl: Controller, Ts: float, force_tolerance: float, y_bound: float) -> int:
@@ -150,9 +158,8 @@ def simulate_boring(spec: BoringSpec, ctrl: Controller | None, *, speed_rpm: flo
         act = ActuatorLoop(act_spec, mode="ideal", force_limit=act_spec.max_force)
     else:
         act = ActuatorLoop(act_spec, mode="current")
-    y_bound = 2.0 * float(np.abs(plant.static_force(depth, feed)[1:]).max()) * plant.psi1**2 \
-        / (2 * np.pi * plant.frequency_hz) ** 2
-    sc = None if ctrl is None else sampled_controller(ctrl, Ts, force_tolerance, max(y_bound, 1e-9))
+    sc = None if ctrl is None else sampled_controller(ctrl, Ts, force_tolerance,
+                                                      deflection_bound(plant, depth, feed))
     rec = record_every if record_every is not None else max(1, steps_per_rev // int(round(T / Ts)))
     return simulate_cutting(cp, geom, float(speed_rpm), float(depth), float(feed), duration_s=float(duration_s),
                             controller=sc, actuator=None if ctrl is None else act,

@@ -34,7 +34,7 @@ from rotorlab.machining.boring_control.design import (
     response_metrics,
 )
 from rotorlab.machining.boring_control.plant import Controller
-from rotorlab.machining.boring_control.simulate import gl_memory, simulate_boring
+from rotorlab.machining.boring_control.simulate import deflection_bound, gl_memory, simulate_boring
 from rotorlab.machining.boring_control.spec import BoringControlSpec
 from rotorlab.machining.boring_control.verify import SBStability, periodic_stability
 
@@ -290,9 +290,13 @@ def run_boring_study(spec: BoringControlSpec, quick: bool = False) -> BoringStud
         resp[name] = {**m, **_fluctuation(r, 0.5 * spec.duration_s),
                       "stability": ev.stability(ctrls[name]),
                       "peak_tip_deflection_m": float(np.abs(r.data["d_m"].values[:, 1]).max())}
+        rs = r.summary()
+        resp[name].update(peak_current_a=rs["peak_current_a"], saturation_fraction=rs["saturation_fraction"])
         if ctrls[name].kind == "fopd":
             resp[name]["gl_memory_samples"] = gl_memory(ctrls[name], 1.0 / spec.sample_rate_hz,
-                                                         spec.fopd.force_tolerance, 1e-5)
+                                                         spec.fopd.force_tolerance,
+                                                         deflection_bound(ev.plant, spec.depth, spec.feed))
+            resp[name]["gl_memory_s"] = resp[name]["gl_memory_samples"] / spec.sample_rate_hz
     summary["responses"] = resp
     results["sb_responses"] = BoringResponses(_stack(sims))
     # the designs with the bore errors (time-periodic, engine multipliers; width w .. w + 0.1 mm)
