@@ -245,3 +245,26 @@ def test_modal_sweep_of_huge_meshes_is_refused_before_any_point():
     assert small.memory_bytes == 6 * 16 * (2 * (4 * 7 + 4)) ** 2  # 6 complex (2 n_dof)^2
     with pytest.raises(ParameterError, match="memory"):  # the grid's last point decides
         check_sweep("modal", grid, base, 2, 1)
+
+
+def test_runup_cli_asks_for_yes_before_hours_of_work(tmp_path):
+    # 2e4 s of the chapter-3 run-up: about 1.4e8 steps at ~45 us, hours: refused at once
+    # without --yes, with one error line naming the option.
+    from typer.testing import CliRunner
+
+    from rotorlab.cli.main import app
+    from rotorlab.data import path as data_path
+
+    text = data_path("chapter3_runup.toml").read_text(encoding="utf-8")
+    text = text.replace('sample_rate_hz = 1000.0', 'sample_rate_hz = 10.0\nduration_s = 2e4\n'
+                        'max_steps = 1000000000')
+    cfg = tmp_path / "long.toml"
+    cfg.write_text(text, encoding="utf-8")
+    out = tmp_path / "out"
+    t0 = time.perf_counter()
+    res = CliRunner().invoke(app, ["runup", str(cfg), "--out", str(out)])
+    assert res.exit_code == 2, res.output
+    err = [ln for ln in res.output.splitlines() if ln.startswith("error:")]
+    assert len(err) == 1 and "pass --yes to run it anyway" in err[0], res.output
+    assert "h of computing" in err[0] and not out.exists()
+    assert time.perf_counter() - t0 < 10.0
