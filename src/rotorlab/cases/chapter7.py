@@ -69,7 +69,8 @@ def _rows(s: dict) -> list[ValidationRow]:
                               "Exact D-subdivision of eq 7.23 (one shaft mode; 3 modes change it < 1 %). The thesis "
                               "does not say at which pass its 72 um holds; ours matches at the 10th. Assumed: shaft "
                               "damping 0.02, Kn 1544e6, chuck clamped / tailstock pinned. Pass 0 / pass 10 with "
-                              + "; ".join(f"{k}: {_um(a)} / {_um(b)} um" for k, (a, b) in s.get("sensitivity", {}).items())
+                              + "; ".join(f"{k}: {_um(a)} / {_um(b)} um" for k, (a, b) in s.get("sensitivity", {}).items()
+                                          if "Hinf" not in k)
                               + "."))
     crit = s["verification"]["open loop"]
     lo, hi = thesis_value("chapter7.critical_depth_range_um")
@@ -99,11 +100,20 @@ def _rows(s: dict) -> list[ValidationRow]:
                               "; ".join(f"{k}: {'never' if v is None else f'pass {v:g}'}" for k, v in fu.items()),
                               "LPV never; nominal H-inf by pass 10",
                               "agrees" if fu["LPV"] is None and fu["nominal Hinf"] is not None else "differs",
-                              "Our nominal H-inf (designed at pass 0 on the same plant and weights as the LPV) keeps "
-                              "||T_hh|| < 1 over the +-8 % frequency shift of the passes, so it does not lose "
-                              "stability; the velocity feedback tuned at pass 0 loses 250 um at the later passes. "
-                              "The thesis's nominal controller and weights are not given. Our nominal H-inf "
-                              "saturates the actuator at pass 10 (simulation row)."))
+                              "Nominal H-inf designed at pass 0 on the same plant and weights as the LPV (effort "
+                              "weight 3e-6 m/N, an assumption); its design loop sees the pass-0 mode shape and "
+                              "frequency, and the shaft becomes more flexible and more sensitive to the cut with "
+                              "every pass. With a 30x cheaper force the fixed design is high-gain and stays stable "
+                              "(pass 0 / 10: " + " / ".join(_um(v) for v in s.get("sensitivity", {}).get(
+                                  "nominal Hinf, effort weight 1e-7 m/N (closed loop)", [])) + " um). The thesis's "
+                              "weights are not given."))
+    ph = c.get("pade_hinf", {})
+    if "error" not in ph and ph:
+        rows.append(ValidationRow("Eq 7.28 / Sec. 7.5", "nominal H-inf designed on the 2nd-order Pade model of the "
+                                  "delay (the thesis's way), exact closed-loop critical depth pass 0 / 10 (um)",
+                                  "stable in the design model", f"{_um(ph['pass 0'])} / {_um(ph['pass 10'])}",
+                                  "qualitative", "qualitative", "the Pade model is wrong by ~2 over the chatter band; "
+                                  "the verification on the delay system is what decides"))
     for nm in ("velocity", "nominal Hinf", "LPV"):
         v = ver[nm]
         box = (f"; in the LPV range {v['min_gain_in_lpv_range']:.2f} (at {v['at_min_gain_in_lpv_range']['location_m']:.2f} m, "
@@ -123,7 +133,12 @@ def _rows(s: dict) -> list[ValidationRow]:
     sim = s.get("simulation", {}).get("runs", {})
     act = s["actuator"]
     if sim:
-        txt = "; ".join(f"{k}: {'diverged' if r['diverged'] else 'stable'}, peak {r['peak_force_n']:.1f} N, "
+        def verdict(r):
+            if r["diverged"]:
+                return f"diverged at {r['diverged_time_s']:.1f} s"
+            return "chatter (growing)" if r["chatter"] else "stable"
+
+        txt = "; ".join(f"{k}: {verdict(r)}, peak {r['peak_force_n']:.1f} N, "
                         f"{r['peak_current_a']:.2f} A, {r['peak_voltage_v']:.0f} V, saturated "
                         f"{100 * (r['saturation_fraction'] or 0):.0f} %" for k, r in sim.items())
         rows.append(ValidationRow("Figures 7.10, 7.11", "time simulation at 250 um, 600 rpm, 100 um/rev, 0.3 m: "
@@ -132,8 +147,15 @@ def _rows(s: dict) -> list[ValidationRow]:
                                   txt + f". Limits: {act['current_limit_A']:g} A, {act['voltage_limit_V']:g} V, "
                                   f"{act['max_force_at_current_limit_N']:.1f} N", "qualitative", "qualitative",
                                   "Shared cutting simulator, coil with current amplifier, Tustin controller at "
-                                  "20 kHz, 0.2 um probe noise. The H-inf controllers also push against the static "
-                                  "feed-force deflection (they have DC gain), which is what uses the current."))
+                                  "20 kHz, 0.2 um probe noise; the H-inf controllers have DC gain and also hold part "
+                                  "of the static feed-force deflection. "
+                                  + (f"Whole pass {s['pass_simulation']['pass']:g} with the LPV controller "
+                                     f"({s['pass_simulation']['n_revs']} rev, tool moving, scheduled plant and "
+                                     f"controller): {'diverged' if s['pass_simulation']['diverged'] else 'stable'}, "
+                                     f"peak {s['pass_simulation']['peak_force_n']:.1f} N, "
+                                     f"{s['pass_simulation']['peak_current_a']:.2f} A, "
+                                     f"{s['pass_simulation']['peak_voltage_v']:.0f} V."
+                                     if "pass_simulation" in s else "")))
     rows.append(ValidationRow("Eq 7.1-7.3, Table 7.1", "actuator authority: force at the current limit, k_i, k_x",
                               "20 x 10 mm, 500 turns, gap 3 mm, bias 3 A (limits not given)",
                               f"{act['max_force_at_current_limit_N']:.1f} N at 3 A; k_i {act['current_gain_N_per_A']:.1f} "
@@ -221,6 +243,14 @@ def _sensitivity(spec) -> dict:
         sp = spec.replace(shaft=sh)
         out[name] = [float(critical_depths(engine_model(sp, p, spec.nominal_location, None), [spec.speed_rpm],
                                            spec.depth_max)["depth_m"][0]) for p in (0.0, float(sh.n_passes))]
+    # designs with a much cheaper control force (1e-7 m/N): high-gain, robust even when fixed
+    from rotorlab.machining.turning_control.design import nominal_hinf
+
+    cheap = spec.replace(design=spec.design.replace(effort_weight=1e-7))
+    h = nominal_hinf(cheap)
+    out["nominal Hinf, effort weight 1e-7 m/N (closed loop)"] = [
+        float(critical_depths(engine_model(cheap, p, spec.nominal_location, h.at_si(p, spec.nominal_location)),
+                              [spec.speed_rpm], spec.depth_max)["depth_m"][0]) for p in (0.0, float(spec.shaft.n_passes))]
     return out
 
 

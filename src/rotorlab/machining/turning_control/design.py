@@ -238,3 +238,52 @@ def design_all(spec: TurningControlSpec, plant: LPVPlant) -> dict[str, TurningCo
     """The three controllers, each verified: ``{"velocity", "nominal Hinf", "LPV"}``."""
     return {"velocity": velocity_controller(spec), "nominal Hinf": nominal_hinf(spec),
             "LPV": lpv_hinf(spec, plant)}
+
+
+def pade_plant(spec: TurningControlSpec, point: FrozenPoint, order: int = 2):
+    """Thesis-style design plant: the regenerative loop closed through a Pade model of the delay.
+
+    States ``[xi, eta, f_a, pade states]``; inputs ``[d, n, u]`` (force disturbance on the shaft
+    at the tool in N, normalised noise, force command in N); outputs ``[h (um), rho u (um),
+    y (um)]``. The delayed chip thickness is ``R_n(s) h`` with the [n/n] Pade approximant
+    (eq 7.28 for n = 2) instead of the exact delay.
+    """
+    import control
+
+    G = design_plant(spec, point, tool=False, sensor=False)
+    A, B, C, D = (np.asarray(getattr(G, k), float) for k in "ABCD")
+    num, den = control.pade(spec.delay_s, int(order))
+    R = control.tf2ss(control.tf(num, den))
+    Ar, Br, Cr, Dr = (np.asarray(getattr(R, k), float) for k in "ABCD")
+    n, nr = A.shape[0], Ar.shape[0]
+    b1, c1 = B[:, :1], C[:1]                       # delayed chip (um) -> states; states -> h (um)
+    # w1 = R(s) h: close the loop h -> Pade -> w1
+    Acl = np.block([[A + b1 @ Dr @ c1, b1 @ Cr], [Br @ c1, Ar]])
+    fd = np.zeros((n + nr, 1))
+    fd[1, 0] = point.phi_t**2 / point.omega         # force on the shaft mode (eta' per N)
+    Bcl = np.hstack([fd, np.vstack([B[:, 1:], np.zeros((nr, 2))])])
+    Ccl = np.hstack([C, np.zeros((C.shape[0], nr))])
+    Dcl = np.hstack([np.zeros((3, 1)), D[:, 1:]])
+    Dcl[0, 0] = 0.0
+    # force disturbance scaled to 1 N, performance h in um
+    return control.ss(Acl, Bcl, Ccl, Dcl)
+
+
+def pade_hinf(spec: TurningControlSpec, order: int = 2) -> TurningController:
+    """Nominal H-infinity designed the thesis's way: delay by the Pade model of eq 7.28.
+
+    The controller is verified only on its own (Pade) design loop, as the thesis did; its
+    behaviour on the real delay system is what :mod:`~rotorlab.machining.turning_control.verify`
+    then measures. Raises like :func:`nominal_hinf`.
+    """
+    from rotorlab.control.hinf import hinf_syn
+
+    pt = frozen_point(spec, spec.nominal_pass, spec.nominal_location)
+    P = pade_plant(spec, pt, order)
+    res = hinf_syn(P, 1, 1, gamma_factor=spec.design.hinf_factor, isolate=False)
+    cl = lti.closed_loop(P, res.controller, 1, 1)
+    if not lti.is_stable(cl):
+        raise UnstableError(message("The Pade-model H-infinity loop", "stable", "unstable", "check the weights."))
+    return TurningController(f"Pade({order}) Hinf", K=res.controller,
+                             info={"gamma": res.gamma, "pade_order": int(order), "n_states": int(res.controller.nstates),
+                                   "design_loop": "regeneration through the Pade model (eq 7.28)"})

@@ -91,8 +91,11 @@ class DesignSpec(Spec):
     Parameters
     ----------
     effort_weight : float
-        Weight on the actuator force in the H-infinity objective (m/N): 1e-7 makes 10 N per
-        um of chip thickness cost as much as the chip-thickness channel.
+        Weight on the actuator force in the H-infinity objective (m/N): 3e-6 makes 1 N of
+        force cost as much as 3 um of chip thickness (not given in the thesis). Much cheaper
+        force (1e-7) gives high-gain, broadband designs that stay robust over the passes even
+        when fixed (reported as a sensitivity by the chapter-7 case) and that push the
+        actuator toward its limits.
     noise_weight : float
         Scaling of the sensor-noise input of the generalised plant (m).
     velocity_margin : float
@@ -118,7 +121,7 @@ class DesignSpec(Spec):
         Largest Pade order considered (state dimension 2 x order in the LMIs).
     """
 
-    effort_weight: Annotated[float, Unit("m/N"), Pos] = 1e-7
+    effort_weight: Annotated[float, Unit("m/N"), Pos] = 3e-6
     noise_weight: Annotated[float, Unit("m"), Pos] = 1e-7
     velocity_margin: Annotated[float, Field(gt=0, lt=1)] = 0.8
     velocity_filter_hz: Annotated[float, Unit("Hz"), Pos] = 2000.0

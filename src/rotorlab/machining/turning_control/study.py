@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rotorlab.core.errors import ParameterError, message
+from rotorlab.core.errors import ConvergenceError, ParameterError, UnstableError, message
 from rotorlab.core.result import Result, jsonable
 from rotorlab.machining.turning_control import design as _design
 from rotorlab.machining.turning_control import plant as _plant
@@ -197,6 +197,15 @@ def run_turning_study(spec: TurningControlSpec, quick: bool = False, simulate: b
                        "critical_depth_3_modes_m": float(three["depth_m"][0]),
                        "stable_at_design_depth": bool(min(one["depth_m"][0], three["depth_m"][0]) > spec.design_depth)}
         case[f"pass {p:g}"] = row
+    # the thesis's way: nominal H-infinity designed with the delay by the Pade model (eq 7.28)
+    try:
+        pade = _design.pade_hinf(spec, 2)
+        case["pade_hinf"] = {"info": pade.info, **{
+            f"pass {p:g}": float(_verify.critical_depths(_verify.engine_model(spec, p, x0, pade.at_si(p, x0)),
+                                                         [spec.speed_rpm], spec.depth_max)["depth_m"][0])
+            for p in (0.0, float(spec.shaft.n_passes))}}
+    except (ConvergenceError, UnstableError) as exc:
+        case["pade_hinf"] = {"error": str(exc)}
     # the first pass at which the design depth is lost at the nominal location (pass scan)
     scan = np.arange(0.0, spec.shaft.n_passes + 0.5, 2.0 if quick else 1.0)
     first = {}
