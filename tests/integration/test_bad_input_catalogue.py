@@ -196,6 +196,7 @@ def _specific() -> list:
     add("modal-n-modes-huge", _mut("modal", "n_modes", ("set", "modal.n_modes", 1000)))
     add("modal-unknown-key", _mut("modal", "n_modes", ("set", "modal.n_mode", 4)))
     add("modal-absurd-n-speeds", _mut("modal", "n_speeds", ("set", "modal.n_speeds", 10_000_000)))
+    add("absurd-n-elements", _mut("modal", "n_elements", ("set", "rotor.shaft[0].n_elements", 1_000_000)))
     add("speeds-absurd-count", _valid("modal", ["{cfg}", "--out", "{out}", "--speeds", "0:60:10000000"],
                                       "--speeds"))
     add("speeds-not-numbers", _valid("modal", ["{cfg}", "--out", "{out}", "--speeds", "zero:sixty"],
@@ -227,6 +228,8 @@ def _specific() -> list:
     add("speeds-swapped", _mut("lobes", "speed_max_rpm", ("set", "lobes.speed_min_rpm", 5000.0)))
     add("one-speed", _mut("lobes", "n_speeds", ("set", "lobes.n_speeds", 1)))
     add("absurd-n-speeds", _mut("lobes", "n_speeds", ("set", "lobes.n_speeds", 10_000_000)))
+    add("absurd-resolution-needs-yes", _mut("lobes", "--yes", ("set", "lobes.method", "semi1"),
+                                            ("set", "lobes.resolution", 2000), ("set", "lobes.n_speeds", 5000)))
     add("unknown-method", _mut("lobes", "method", ("set", "lobes.method", "semi2")))
     add("unknown-process", _mut("lobes", "process", ("set", "lobes.process.process", "drilling")))
     add("misspelt-process-key", _mut("lobes", "n_teeth", ("ren", "lobes.process.n_teeth", "n_teth")))
