@@ -120,7 +120,7 @@ def test_chapter3_campbell_summary_and_plot():
     res = campbell(build_fe_model(spec), np.linspace(0, 60, 13), n_whirls=4)
     assert isinstance(res, CampbellResult)
     s = res.summary()
-    assert s["n_modes"] == 4
+    assert s["n_modes"] == 4 and s["n_whirls"] == 4
     fwd = res.criticals(1.0, whirl=1)
     # the forward first mode crosses 1X above its standstill frequency (gyroscopic stiffening)
     f0 = res.data["freq_hz"].values[0, 0]

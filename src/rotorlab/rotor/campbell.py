@@ -195,7 +195,8 @@ class CampbellResult(Result):
         return jsonable({
             "kind": self.kind,
             "speed_range_hz": [float(d["speed_hz"].values[0]), float(d["speed_hz"].values[-1])],
-            "n_modes": int(d.sizes["mode"]),
+            "n_whirls": int(d.sizes["mode"]),
+            "n_modes": int(d.sizes["mode"]),  # deprecated name of n_whirls (tracked whirls)
             "frequencies_at_lowest_speed_hz": np.round(d["freq_hz"].values[0], 4),
             "frequencies_at_highest_speed_hz": np.round(d["freq_hz"].values[-1], 4),
             "critical_speeds": rows,
