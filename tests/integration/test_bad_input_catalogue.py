@@ -201,6 +201,8 @@ def _specific() -> list:
                                       "--speeds"))
     add("speeds-not-numbers", _valid("modal", ["{cfg}", "--out", "{out}", "--speeds", "zero:sixty"],
                                      "--speeds"))
+    add("speeds-inf", _valid("modal", ["{cfg}", "--out", "{out}", "--speeds", "0:inf:10"], "finite"))
+    add("speeds-nan", _valid("modal", ["{cfg}", "--out", "{out}", "--speeds", "nan,10"], "finite"))
     add("speeds-descending", _valid("modal", ["{cfg}", "--out", "{out}", "--speeds", "60,30,0"],
                                     "speeds"))
 

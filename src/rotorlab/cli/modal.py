@@ -86,6 +86,9 @@ def parse_speeds(text: str) -> list[float]:
     except ValueError:
         raise ParameterError(message("The '--speeds' option", "'start:stop:count' or a comma list (Hz)",
                                      text, "write e.g. --speeds 0:60:31.")) from None
+    if not np.all(np.isfinite([a, b] if ":" in text else speeds)):
+        raise ParameterError(message("The '--speeds' option", "finite speeds (Hz)", text,
+                                     "write e.g. --speeds 0:60:31."))
     _check_speed_count(count, text)
     return np.linspace(a, b, count).tolist() if ":" in text else speeds
 

@@ -302,8 +302,8 @@ def campbell(model: LinearRotorModel, speeds_hz: Sequence[float], n_whirls: int 
     """
     n_modes = _whirl_count(n_whirls, n_modes)
     s = np.asarray(speeds_hz, dtype=float)
-    if s.ndim != 1 or len(s) < 2 or np.any(np.diff(s) <= 0) or s[0] < 0:
-        raise ParameterError(message("The 'speeds_hz'", "at least 2 ascending speeds >= 0 (Hz)",
+    if s.ndim != 1 or len(s) < 2 or not np.all(np.isfinite(s)) or np.any(np.diff(s) <= 0) or s[0] < 0:
+        raise ParameterError(message("The 'speeds_hz'", "at least 2 finite ascending speeds >= 0 (Hz)",
                                      np.atleast_1d(s).tolist(), "give e.g. speeds_hz = [0, 10, 20]."))
     if n_modes < 1:
         raise ParameterError(message("The 'n_whirls'", "an integer >= 1", n_modes,
