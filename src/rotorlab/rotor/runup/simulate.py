@@ -540,7 +540,7 @@ def simulate_runup(model, spec: RunupSpec, *, bearing: BallBearingSpec | None = 
         try:
             Y, y, status, n_acc, n_rej, nfev = _k.run(
                 P, 0.0, y0, t_out, out_idx, stops, stop_gain, rtol=spec.rtol, atol=spec.atol,
-                max_steps=spec.max_steps, y_limit=spec.divergence_limit, chunk_steps=2000,
+                max_steps=spec.max_steps, y_limit=spec.divergence_limit, chunk_steps=200,
                 between=_between)
         finally:
             if bar is not None:
