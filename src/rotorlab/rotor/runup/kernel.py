@@ -23,8 +23,14 @@ discontinuities of the right-hand side are honoured. Output samples are therefor
 the 7th-order interpolant, whose error is of the order of the local step error (below the
 requested tolerance at all sample times).
 
+The integrator state (time, step, state, first stage, counters) lives in plain arrays, so
+:func:`_advance` can pause after any accepted step and continue exactly where it stopped:
+:func:`run` with ``chunk_steps`` runs the compiled loop in pieces of ~0.2 s and returns to
+Python between them (Ctrl-C, progress) with results bit-for-bit equal to one call.
+
 Status codes returned by :func:`integrate`: 0 success, 1 too many steps, 2 step size
-underflow, 3 non-finite state, 4 state beyond ``y_limit`` (divergence).
+underflow, 3 non-finite state, 4 state beyond ``y_limit`` (divergence); :func:`_advance`
+also returns 5 (paused).
 """
 
 from __future__ import annotations
