@@ -199,6 +199,19 @@ def rows_from_summary(s: dict) -> list[ValidationRow]:
                      _rel_status(th.get("peak_force_n", np.nan) or np.nan, _t("rb_peak_force_pd_n"), 0.3),
                      "the periodic closed loop shows transient growth over several revolutions before it "
                      "decays; the rotating static force leaves a once-per-revolution force"))
+    if th.get("feed_x4"):
+        f4 = th["feed_x4"]
+        fo = th.get("fopd", {})
+        fo_txt = (f"; PD^lambda (lam {fo['controller']['lam']:.2f}, same damping at the bar mode): peak "
+                  f"{fo['peak_force_n']:.0f} N, remaining up to {fo['late_peak_n']:.0f} N") if fo.get("peak_force_n") \
+            else ""
+        rows.append(_row("Figures 8.16, 8.17", "RB (thesis form) remaining harmonic force: 5 -> 20 um/rev with the same "
+                         "PD; PD^lambda instead of PD (N)",
+                         "PD^lambda: no change in force magnitude, ~60 N harmonic remains; 20 um/rev: ~100 N",
+                         f"RMS after {th['late_from_s']:.2f} s: {th['late_rms_n']:.0f} N at 5 um/rev, "
+                         f"{f4['late_rms_n']:.0f} N at 20 um/rev{fo_txt}", "qualitative", "qualitative",
+                         "linear model: the once-per-revolution force scales with the feed; the transient's "
+                         "remainder adds to it within 2 s"))
     co = rb["rotating"]
     if co.get("peak_force_n") is not None:
         cons = f"stabilised with kd {co['controller']['kd']:.3g}: peak {co['peak_force_n']:.0f} N"

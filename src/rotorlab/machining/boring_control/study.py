@@ -349,6 +349,31 @@ def run_boring_study(spec: BoringControlSpec, quick: bool = False) -> BoringStud
             entry.update({"controller": c.summary(), "kd_over_least": f, **m,
                           **_fluctuation(r, 0.75 * spec.duration_s), "late_from_s": 0.75 * spec.duration_s,
                           "scan": [{"kd": z[2].kd, "peak_force_n": z[0]} for z in scan]})
+            # Figure 8.17: the same controller at 4 x the feed (20 um/rev): the harmonic force
+            # of the rotating static force grows with the feed (linear model)
+            r4 = simulate_boring(proc, c, speed_rpm=spec.rb.speed_rpm, depth=spec.rb.depth, feed=4 * spec.rb.feed,
+                                 duration_s=spec.duration_s, actuator=spec.actuator_spec(),
+                                 actuator_mode=spec.actuator_mode, sample_rate_hz=spec.sample_rate_hz,
+                                 noise_std=spec.noise_std, seed=spec.seed)
+            entry["feed_x4"] = {"feed_m_per_rev": 4 * spec.rb.feed, **_fluctuation(r4, 0.75 * spec.duration_s)}
+            if form == "thesis" and not quick:
+                # Figure 8.16: PD^lambda (the SB design's order) on the RB, least stabilising kd x 2
+                lam = ctrls["fopd"].lam
+                w0 = 2 * np.pi * ev.plant.frequency_hz
+                kd_eq = f * g["kd"] * w0 ** (1 - lam) / np.sin(lam * np.pi / 2)
+                cf = Controller("fopd", 0.0, kd_eq, lam, filter_hz=fz)
+                rho_f = periodic_stability(proc, cf, spec.rb.speed_rpm, spec.rb.depth, order=100)["spectral_radius"]
+                entry_f = {"controller": cf.summary(), "spectral_radius": rho_f}
+                if rho_f < 1.0:
+                    rf = simulate_boring(proc, cf, speed_rpm=spec.rb.speed_rpm, depth=spec.rb.depth, feed=spec.rb.feed,
+                                         duration_s=spec.duration_s, actuator=spec.actuator_spec(),
+                                         actuator_mode=spec.actuator_mode, sample_rate_hz=spec.sample_rate_hz,
+                                         force_tolerance=spec.fopd.force_tolerance,
+                                         noise_std=spec.noise_std, seed=spec.seed)
+                    rb_sims[f"RB {form} form, PD^lambda"] = rf
+                    entry_f.update({**response_metrics(rf, spec.settle_time_s),
+                                    **_fluctuation(rf, 0.75 * spec.duration_s)})
+                entry["fopd"] = entry_f
         rb[form] = entry
         timings[f"rb_{form}"] = time.perf_counter() - t1
     summary["rb_closed_loop"] = rb
