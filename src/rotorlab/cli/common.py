@@ -15,6 +15,7 @@ import typer
 from rotorlab.core.errors import (
     ConvergenceError,
     ParameterError,
+    PointsFailedError,
     ShapeError,
     SignalError,
     UnstableError,
@@ -141,6 +142,12 @@ def guarded(fn):
             fail(str(exc), 2)
         except NUMERIC_ERRORS as exc:
             fail(f"numerical trouble: {exc}", 3)
+        except OverflowError as exc:  # only absurd inputs overflow the model building
+            fail(message("The numbers of the input", "within floating-point range once combined",
+                         f"an overflow ({exc})", "check the config for absurdly large values "
+                         "(plain numbers are in SI units: metres, kilograms, pascals)."), 2)
+        except PointsFailedError as exc:  # computed points failed: exit 1 with count and causes
+            fail(str(exc), 1)
         except KeyboardInterrupt as exc:  # says what is kept (rotorlab.core.interrupt)
             fail(interrupt_message(exc), 130)
 

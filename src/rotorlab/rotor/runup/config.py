@@ -70,6 +70,9 @@ def _model_table(cfg: dict, config: Path) -> tuple[str, dict]:
                                   "write reduce = true (FE models: condense for the time run)."))
     fields["__reduce__"] = reduce
     src = tab.pop("file", None)
+    if src is not None and not isinstance(src, str):
+        raise ConfigError(message(f"{config}: [model] 'file'", "a file name (a string)", src,
+                                  "write file = \"chapter3_dmsdm.toml\" (quoted)."))
     if src is not None:
         p = (config.parent / src)
         if not p.is_file():
