@@ -202,3 +202,18 @@ def test_infeasible_lmi_is_a_clear_error():
     s = small_spec(design={"fit_passes": 3, "fit_locations": 5, "pole_bound_hz": 300.0})
     with pytest.raises(ConvergenceError, match="LPV"):
         D.lpv_hinf(s, P.lpv_plant(s))
+
+
+def test_pass_simulation_cuts_only_where_there_is_stock():
+    # Reference: the machining plan -- the last step (15 -> 15 mm) has no stock, so the width
+    # of cut (and the cutting force) is zero while the tool is on it (x > 0.4 m).
+    from rotorlab.machining.turning_control.simulate import simulate_pass
+
+    s = small_spec(simulation={"steps_per_rev": 1000, "sample_rate_hz": 10000.0, "start_location": 0.49})
+    r = simulate_pass(s, None, 1.0, n_grid=11, n_revs=300)          # 0.49 -> 0.46 m
+    assert r.summary()["peak_cutting_force_n"] == pytest.approx(0.0, abs=1e-9)
+    s2 = small_spec(simulation={"steps_per_rev": 1000, "sample_rate_hz": 10000.0, "start_location": 0.2})
+    r2 = simulate_pass(s2, None, 1.0, n_grid=11, n_revs=20)          # on the 2nd step: cutting
+    v, w = P.force_vectors(s2)
+    static = s2.design_depth * s2.feed * np.linalg.norm(v) * w[0]    # static force of eq 7.20-7.22
+    assert r2.summary()["peak_cutting_force_n"] == pytest.approx(static, rel=0.1)

@@ -133,14 +133,15 @@ def _rows(s: dict) -> list[ValidationRow]:
     sim = s.get("simulation", {}).get("runs", {})
     act = s["actuator"]
     if sim:
-        def verdict(r):
-            if r["diverged"]:
-                return f"diverged at {r['diverged_time_s']:.1f} s"
-            return "chatter (growing)" if r["chatter"] else "stable"
+        def one(k, r):
+            if r["verdict"] == "diverged":
+                return (f"{k}: diverged at {r['diverged_time_s']:.1f} s (current at {r['peak_current_a']:.2f} A, "
+                        f"voltage at {r['peak_voltage_v']:.0f} V, saturated {100 * (r['saturation_fraction'] or 0):.0f} %)")
+            return (f"{k}: {r['verdict']} (amplitude ratio {r['amplitude_ratio']:.2f}), peak {r['peak_force_n']:.1f} N, "
+                    f"{r['peak_current_a']:.2f} A, {r['peak_voltage_v']:.0f} V, saturated "
+                    f"{100 * (r['saturation_fraction'] or 0):.0f} %")
 
-        txt = "; ".join(f"{k}: {verdict(r)}, peak {r['peak_force_n']:.1f} N, "
-                        f"{r['peak_current_a']:.2f} A, {r['peak_voltage_v']:.0f} V, saturated "
-                        f"{100 * (r['saturation_fraction'] or 0):.0f} %" for k, r in sim.items())
+        txt = "; ".join(one(k, r) for k, r in sim.items())
         rows.append(ValidationRow("Figures 7.10, 7.11", "time simulation at 250 um, 600 rpm, 100 um/rev, 0.3 m: "
                                   "stability and actuator demand vs limits",
                                   "nominal H-inf diverges at the 10th pass, LPV stable; control voltages shown",

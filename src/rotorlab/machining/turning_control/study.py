@@ -118,6 +118,26 @@ def actuator_authority(spec: TurningControlSpec) -> dict:
             "inverse_roundtrip_error_rel": rt, "linear_inverse_error_rel": lin}
 
 
+def _amplitude_ratio(r) -> float:
+    """Vibration growth of a run: std of the shaft deflection at the tool over the last quarter
+    over that of the second quarter (each window de-meaned; the first quarter holds the
+    entry transient)."""
+    d = np.asarray(r.data["d_m"].values)[:, 1]
+    d = d[np.isfinite(d)]
+    n = d.size
+    if n < 8:
+        return float("nan")
+    a, b = d[n // 4:n // 2], d[3 * n // 4:]
+    return float(np.std(b - b.mean()) / max(np.std(a - a.mean()), 1e-300))
+
+
+def _verdict(r) -> str:
+    """"diverged" (the simulator stopped the run), "growing" (amplitude ratio > 1.5) or "stable"."""
+    if r.summary().get("diverged"):
+        return "diverged"
+    return "growing" if _amplitude_ratio(r) > 1.5 else "stable"
+
+
 def _check_gap(spec: TurningControlSpec) -> dict:
     pts = [_plant.frozen_point(spec, p, x) for p in (0.0, spec.shaft.n_passes)
            for x in np.linspace(*spec.location_range, 9)]
@@ -247,7 +267,8 @@ def run_turning_study(spec: TurningControlSpec, quick: bool = False, simulate: b
                 key = f"{nm}, pass {p:g}"
                 runs[key] = r
                 sm = r.summary()
-                sims[key] = {k: sm.get(k) for k in ("diverged", "diverged_time_s", "chatter", "chatter_frequency_hz",
+                sims[key] = {"verdict": _verdict(r), "amplitude_ratio": _amplitude_ratio(r)}
+                sims[key] |= {k: sm.get(k) for k in ("diverged", "diverged_time_s", "chatter", "chatter_frequency_hz",
                                                     "peak_force_n", "rms_force_n", "peak_current_a", "rms_current_a",
                                                     "peak_voltage_v", "saturation_fraction", "surface_error_std_m",
                                                     "growth_per_rev")}
