@@ -304,3 +304,14 @@ def test_a_running_sweep_locks_its_store(tmp_path):
         run_sweep("demo.sleep", Grid({"demo.x": [1.0]}), tmp_path / "s", workers=1)
     res = run_sweep("demo.sleep", Grid({"demo.x": [1.0]}), tmp_path / "s", workers=1)
     assert res.summary()["n_ok"] == 1
+
+
+def test_an_invalid_base_is_not_blamed_on_a_grid_value(tmp_path):
+    """A bad value in the base (not in the grid) is reported as the base's, with the first
+    grid values it was checked with (review of issue 16's grid check)."""
+    base = {"oscillator": {**BASE["oscillator"], "mass": -2.0}}
+    grid = Grid({"oscillator.frequency": ["1 Hz", "2 Hz"]})
+    with pytest.raises(ParameterError, match=r"base configuration.*oscillator.frequency = "
+                       r"'1 Hz'.*oscillator.mass"):
+        run_sweep("demo.oscillator", grid, tmp_path / "s", base=base, workers=1,
+                  progress=False)

@@ -14,7 +14,17 @@ boring         SB/RB boring bar, ovality, eccentricity, PD     eq 8.19-8.37
 milling        2-DOF milling, variable pitch                   eq 9.1-9.5, 9.14
 spec           validated specs of the processes and lobes
 lobes          lobe diagrams for a LobesSpec (+ sweeps)
+milling_sim    compiled time-domain milling with fly-over        eq 9.6-9.13
+cutting_sim/   the one compiled cutting time simulator of        eq 7.1-7.3, 7.23, 8.26-8.37
+               turning and boring: scheduled structure,
+               pluggable geometry tables (rotating bar, bore
+               error), sampled (fractional) controller,
+               actuator with coil and saturation, noise
 =============  ==============================================  ==========================
+
+Applications of the engines (each a room of its own): ``turning_control/`` (chapter 7, LPV
+active chatter control of the stepped shaft), ``boring_control/`` (chapter 8, loop shaping,
+PD and PD^lambda on the boring bar), ``ballscrew/`` (chapter 6, feed drive control).
 """
 
 from __future__ import annotations

@@ -106,7 +106,9 @@ def check_scheduler_address(address: str) -> str:
     return text
 #: Values of one grid axis checked by :func:`validate_grid` before a sweep (the rest run
 #: unchecked; the analysis still validates each point when it runs).
-MAX_VALIDATED_PER_AXIS = 1000
+MAX_VALIDATED_PER_AXIS = 200
+#: Time budget of the grid check (s): beyond it the remaining values are checked as they run.
+MAX_VALIDATION_S = 10.0
 #: Attempts of a point whose worker died before it is recorded as failed.
 MAX_ATTEMPTS = 3
 
@@ -416,21 +418,35 @@ def validate_grid(func: Callable | str, grid: Grid, base: Mapping[str, Any] | No
     if check is None:
         return
     axes = grid.axes
-    # Each value goes into the base alone when the base itself passes (so the error names the
-    # right axis); otherwise the other axes take their first grid values.
     first = {name: values[0] for name, values in axes.items()}
-    if base is not None:
+
+    def config_of(point):
+        return apply_overrides(base, point) if base is not None else unflatten(point)
+
+    # Each value goes into the base alone when the base itself passes, so that the error names
+    # the right axis; otherwise the other axes take their first grid values, and a failure of
+    # that combination is reported as such (the base or a first value may be at fault).
+    try:
+        check(config_of({} if base is not None else first))
+        others: dict[str, Any] = {} if base is not None else first
+    except ParameterError:
         try:
-            check(apply_overrides(base, {}))
-            first = {}
-        except ParameterError:
-            pass
+            check(config_of(first))
+        except ParameterError as exc:
+            shown = ", ".join(f"{k} = {v!r}" for k, v in first.items())
+            raise ParameterError(
+                f"The sweep's base configuration, with every grid axis at its first value "
+                f"({shown}), is not valid for this analysis (checked before running any "
+                f"point): {exc}") from None
+        others = first
+    deadline = time.perf_counter() + MAX_VALIDATION_S
     for group in grid.groups:  # zipped axes (and explicit point lists) advance together
         for i in range(min(len(axes[group[0]]), MAX_VALIDATED_PER_AXIS)):
-            point = {**first, **{name: axes[name][i] for name in group}}
-            config = apply_overrides(base, point) if base is not None else unflatten(point)
+            if time.perf_counter() > deadline:
+                return  # the remaining values are checked by each point as it runs
+            point = {**others, **{name: axes[name][i] for name in group}}
             try:
-                check(config)
+                check(config_of(point))
             except ParameterError as exc:
                 where = ", ".join(f"{name} = {axes[name][i]!r}" for name in group)
                 raise ParameterError(
