@@ -76,9 +76,14 @@ def _rows(s: dict) -> list[ValidationRow]:
     lo, hi = thesis_value("chapter7.critical_depth_range_um")
     rows.append(ValidationRow("Figure 7.5", "open-loop critical depth along the shaft, all passes (um)",
                               f"{lo:g}-{hi:g}", f"minimum {1e6 * crit['min_critical_depth_m']:.0f} at "
-                              f"{crit['at_min']['location_m']:.2f} m, pass {crit['at_min']['pass']:g}",
+                              f"{crit['at_min']['location_m']:.2f} m, pass {crit['at_min']['pass']:g}"
+                              + "; range along the shaft at pass 0 / pass 10: " + " / ".join(
+                                  f"{_um(a)}-{_um(b)}" for a, b in (crit["depth_range_by_pass_m"][0],
+                                                                    crit["depth_range_by_pass_m"][-1])),
                               "minimum within 30 %", "agrees" if abs(1e6 * crit["min_critical_depth_m"] / lo - 1) <= 0.3
-                              else "differs", "near the chuck the tool (k 2e7 N/m) limits at ~1.2 mm"))
+                              else "differs", "minimum near the centre as in the thesis; near the chuck the tool "
+                              "(k 2e7 N/m) limits at ~1.2 mm, which the thesis's 370 um maximum does not show "
+                              "(its tool or support assumptions differ; not given)"))
     fu = c["first_pass_losing_design_depth"]
     for nm in ("velocity", "nominal Hinf", "LPV"):
         d0, d10 = p0[nm], p10[nm]

@@ -168,6 +168,8 @@ def _pass_productivity(ds, sel):
     need = ol < ds.attrs["design_depth_m"]
     g_need = sel["gain"].values[need]
     return {"pass_gain": per_pass.tolist(), "min_pass_gain": float(per_pass.min()),
+            "depth_range_by_pass_m": [[float(a), float(b)] for a, b in zip(cl.min(axis=1), cl.max(axis=1),
+                                                                          strict=True)],
             "min_gain_where_needed": float(g_need.min()) if g_need.size else None,
             "whole_pass_depth_m": cl.min(axis=1).tolist()}
 
