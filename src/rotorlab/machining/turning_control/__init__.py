@@ -11,7 +11,14 @@ design    velocity feedback, nominal H-infinity (verified synthesis), polytopic 
           H-infinity by LMIs (eq 7.29-7.34, Scherer-Gahinet-Chilali variables)
 verify    dense frozen-grid verification, closed-loop lobes of the delay system (exact
           D-subdivision and spectral collocation), productivity maps
-actuator  force authority of the electromagnetic actuator, inverse force model accuracy
-simulate  turning passes with the shared cutting simulator (rotorlab.machining.cutting_sim)
-study     run_turning_study: the whole chapter-7 workflow as one API function
+simulate  frozen-point runs and whole passes (tool moving, scheduled plant and LPV controller,
+          stock) on the shared cutting simulator (rotorlab.machining.cutting_sim)
+study     run_turning_study: the whole chapter-7 workflow as one API function; actuator
+          authority (eq 7.1-7.3) and inverse-force-model accuracy
+
+Example: ``run_turning_study(TurningControlSpec(), quick=True).summary["case"]``.
 """
+
+from rotorlab.machining.turning_control.spec import TurningControlSpec
+
+__all__ = ["TurningControlSpec"]
