@@ -160,8 +160,12 @@ def _rows(s: dict) -> list[ValidationRow]:
                                      f"controller): {'diverged' if s['pass_simulation']['diverged'] else 'stable'}, "
                                      f"peak {s['pass_simulation']['peak_force_n']:.1f} N, "
                                      f"{s['pass_simulation']['peak_current_a']:.2f} A, "
-                                     f"{s['pass_simulation']['peak_voltage_v']:.0f} V."
-                                     if "pass_simulation" in s else "")))
+                                     f"{s['pass_simulation']['peak_voltage_v']:.0f} V"
+                                     + "".join(f"; {k}: " + (f"diverged after {v['diverged_time_s']:.0f} s "
+                                                             f"(tool near {v['diverged_at_location_m']:.3f} m)"
+                                                             if v["diverged"] else "stable")
+                                               for k, v in s["pass_simulation"].get("fixed_controllers", {}).items())
+                                     + "." if "pass_simulation" in s else "")))
     rows.append(ValidationRow("Eq 7.1-7.3, Table 7.1", "actuator authority: force at the current limit, k_i, k_x",
                               "20 x 10 mm, 500 turns, gap 3 mm, bias 3 A (limits not given)",
                               f"{act['max_force_at_current_limit_N']:.1f} N at 3 A; k_i {act['current_gain_N_per_A']:.1f} "

@@ -306,6 +306,17 @@ def run_turning_study(spec: TurningControlSpec, quick: bool = False, simulate: b
                                                              "peak_current_a", "peak_voltage_v", "saturation_fraction",
                                                              "surface_error_std_m", "surface_peak_to_valley_m",
                                                              "current_peak_over_limit", "voltage_peak_over_limit")}}
+        if not quick:                                  # the fixed controllers over the same pass
+            others = {}
+            for nm in ("velocity", "nominal Hinf"):
+                r2 = simulate_pass(sp, ctl[nm], p_last, n_revs=nrev)
+                s2 = r2.summary()
+                others[nm] = {"diverged": s2.get("diverged"), "diverged_time_s": s2.get("diverged_time_s"),
+                              "diverged_at_location_m": None if not s2.get("diverged") else float(
+                                  np.clip((sp.simulation.start_location or 0.4) - spec.feed / spec.delay_s
+                                          * s2["diverged_time_s"], 0, None)),
+                              "peak_current_a": s2.get("peak_current_a"), "peak_voltage_v": s2.get("peak_voltage_v")}
+            summ["pass_simulation"]["fixed_controllers"] = others
         tick("pass simulation", t)
     summ["timings_s"]["total"] = round(time.perf_counter() - t0, 2)
     return TurningStudy(jsonable(summ), res, ctl)
