@@ -166,7 +166,7 @@ def _friction_sensitivity(rows, report, outdir: Path) -> dict:
     speeds = [30.0, 37.0, 47.0, 61.0]
     grid = Grid({"rub.friction": mus, "simulation.speed_hz": speeds})
     res = run_sweep(SWEEP_TARGET, grid, outdir / "store_mu", base=_full_base(None), workers=2,
-                    progress=False)
+                    progress=False).raise_for_failures("The chapter-4 friction sweep")
     lab = np.asarray(res.data["label"].values).astype(str)
     table = [{"mu": m, **{f"{f:g} Hz": ABBREVIATIONS.get(lab[i, j], "?")
                           for j, f in enumerate(speeds)}} for i, m in enumerate(mus)]

@@ -412,6 +412,38 @@ def modal_analysis(model: LinearRotorModel, n_modes: int = 6, omega: float = 0.0
     return ModalResult(ds)
 
 
+def validate_sweep_config(config: dict) -> None:
+    """The input checks of :func:`sweep_metrics` without the computation (grid validation).
+
+    Raises
+    ------
+    ParameterError
+        A missing [rotor] table, a bad rotor spec, or bad ``[modal]`` options.
+    """
+    _sweep_inputs(config)
+
+
+def _sweep_inputs(config: dict):
+    from rotorlab.rotor.spec import RotorSpec
+
+    if "rotor" not in config:
+        raise ParameterError(message("The sweep's base config", "a [rotor] table", sorted(config),
+                                     "point base at a rotor TOML (e.g. chapter3_rotor.toml)."))
+    opts = dict(config.get("modal", {}))
+    n, speed_hz = opts.pop("n_modes", 6), opts.pop("speed_hz", 0.0)
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise ParameterError(message("The key 'modal.n_modes'", "an integer >= 1", n,
+                                     "write e.g. n_modes = 6."))
+    if isinstance(speed_hz, bool) or not isinstance(speed_hz, (int, float)) \
+            or not np.isfinite(speed_hz) or speed_hz < 0:
+        raise ParameterError(message("The key 'modal.speed_hz'", "a finite number >= 0 (Hz)",
+                                     speed_hz, "write e.g. speed_hz = 20.0."))
+    if opts:
+        raise ParameterError(message("The [modal] table of the sweep", "only n_modes and "
+                                     "speed_hz", sorted(opts), "remove the other keys."))
+    return RotorSpec.from_dict(config["rotor"]), n, float(speed_hz)
+
+
 def sweep_metrics(config: dict) -> dict[str, Any]:
     """The sweep engine's ``"modal"`` analysis: natural frequencies of an FE rotor config.
 
@@ -439,14 +471,8 @@ def sweep_metrics(config: dict) -> dict[str, Any]:
     (2,)
     """
     from rotorlab.rotor.fe import build_fe_model
-    from rotorlab.rotor.spec import RotorSpec
 
-    if "rotor" not in config:
-        raise ParameterError(message("The sweep's base config", "a [rotor] table", sorted(config),
-                                     "point base at a rotor TOML (e.g. chapter3_rotor.toml)."))
-    opts = dict(config.get("modal", {}))
-    n = int(opts.pop("n_modes", 6))
-    speed_hz = float(opts.pop("speed_hz", 0.0))
-    model = build_fe_model(RotorSpec.from_dict(config["rotor"]))
+    spec, n, speed_hz = _sweep_inputs(config)
+    model = build_fe_model(spec)
     lam, _ = damped_modes(model, omega=2 * np.pi * speed_hz, n_modes=n)
     return {"frequency_hz": np.abs(lam.imag) / (2 * np.pi), "damping_ratio": damping_ratio(lam)}
