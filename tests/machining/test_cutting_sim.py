@@ -520,3 +520,23 @@ def test_chunked_run_equals_one_chunk(monkeypatch):
                  "rev_f_act_max", "rev_h_fluct_rms"):
         np.testing.assert_array_equal(many.data[name].values, one.data[name].values, err_msg=name)
     assert many.summary() == one.summary()
+
+
+def test_chatter_indicator_does_not_read_stationary_noise_as_growth():
+    """Regression (chapter-7 report): a stationary noise-driven vibration fitted a growth of
+    1.0024 per revolution and was flagged as chatter. The verdict now uses the growth factor
+    minus three standard errors. References: a stationary series (true growth 1) and an
+    exponentially growing one (true growth 1.01 per revolution), both with 10 % noise."""
+    from rotorlab.machining.cutting_sim.result import chatter_indicator
+
+    rng = np.random.default_rng(3)
+    k = np.arange(100)
+    for true_growth, grows in ((1.0, False), (1.01, True)):
+        lower_bounds = []
+        for _ in range(20):
+            ptp = 2e-7 * true_growth**k * (1 + 0.1 * rng.standard_normal(k.size))
+            ind = chatter_indicator(1e-7 * rng.standard_normal(k.size), -ptp / 2, ptp / 2)
+            lower_bounds.append(ind["growth_lower"])
+            assert abs(ind["growth_per_rev"] - true_growth) < 2e-3
+        flagged = np.array(lower_bounds) > 1 + 2e-3
+        assert (flagged.all() if grows else not flagged.any()), lower_bounds

@@ -90,18 +90,31 @@ def chatter_indicator(p_start, p_min, p_max) -> dict[str, float]:
     Returns
     -------
     dict
-        ``spread`` (-), ``growth_per_rev`` (-), ``amplitude_m`` (mean half peak-to-peak, m).
+        ``spread`` (-), ``growth_per_rev`` (-), ``growth_lower`` (-, the growth factor's lower
+    bound: the fitted log-slope minus three standard errors, so that a stationary noisy
+    vibration is not read as growth), ``amplitude_m`` (mean half peak-to-peak, m).
     """
     ps, lo, hi = (np.asarray(a, float) for a in (p_start, p_min, p_max))
+    nan = float("nan")
     if ps.size < 3:
-        return {"spread": float("nan"), "growth_per_rev": float("nan"), "amplitude_m": float("nan")}
+        return {"spread": nan, "growth_per_rev": nan, "growth_lower": nan, "amplitude_m": nan}
     ptp = hi - lo
     size = max(float(np.mean(ptp)), 1e-300)
     spread = float(np.sqrt(np.mean(np.diff(ps) ** 2)) / (math.sqrt(2.0) * size))
-    k = np.arange(ptp.size)
-    ok = ptp > 0
-    growth = float(np.exp(np.polyfit(k[ok], np.log(ptp[ok]), 1)[0])) if ok.sum() >= 2 else float("nan")
-    return {"spread": spread, "growth_per_rev": growth, "amplitude_m": 0.5 * size}
+    k = np.arange(ptp.size, dtype=float)[ptp > 0]
+    y = np.log(ptp[ptp > 0])
+    growth = lower = nan
+    if k.size >= 2:
+        slope, icept = np.polyfit(k, y, 1)
+        growth = float(np.exp(slope))
+        if k.size >= 3:
+            resid = y - (slope * k + icept)
+            se = math.sqrt(float(resid @ resid) / (k.size - 2) / float(((k - k.mean()) ** 2).sum()))
+            lower = float(np.exp(slope - 3.0 * se))
+        else:
+            lower = growth
+    return {"spread": spread, "growth_per_rev": growth, "growth_lower": lower,
+            "amplitude_m": 0.5 * size}
 
 
 class CuttingSimResult(Result):
@@ -131,9 +144,11 @@ class CuttingSimResult(Result):
         """:func:`chatter_indicator` over the last part of the run with a verdict.
 
         Chatter: the run diverged, or the once-per-revolution spread exceeds ``threshold`` and
-        either the vibration grows (``growth_per_rev > 1 + growth_tol``) or the tool leaves the
-        cut (some chip ``h <= 0``: the fly-over limit cycle).  A decaying transient or a stationary
-        noise-driven vibration that keeps the tool in the cut is not chatter.  Also returns
+        either the vibration grows significantly (``growth_lower > 1 + growth_tol``: the growth
+        factor minus three standard errors of its fit) or the tool leaves the cut (some chip
+        ``h <= 0``: the fly-over limit cycle).  A decaying transient or a stationary noise-driven
+        vibration that keeps the tool in the cut is not chatter (regression: a stationary run
+        with probe noise once fitted growth 1.0024 and was flagged).  Also returns
         ``left_cut`` and ``frequency_hz``, the largest non-synchronous peak of the recorded edge
         displacement (:func:`rotorlab.signal.indicators.dominant_chatter_frequency`; NaN when the
         record is too short or too coarse).
@@ -142,7 +157,7 @@ class CuttingSimResult(Result):
         d = self.data
         ind = chatter_indicator(d["rev_p_start"].values[sl], d["rev_p_min"].values[sl], d["rev_p_max"].values[sl])
         left = bool(np.any(d["rev_h_min"].values[sl] <= 0.0))
-        chat = self.diverged or (ind["spread"] > threshold and (ind["growth_per_rev"] > 1 + growth_tol or left))
+        chat = self.diverged or (ind["spread"] > threshold and (ind["growth_lower"] > 1 + growth_tol or left))
         return {**ind, "left_cut": left, "chatter": bool(chat), "frequency_hz": self._frequency(last_fraction)}
 
     def _frequency(self, last_fraction: float) -> float:
