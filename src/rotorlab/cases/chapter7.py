@@ -217,13 +217,10 @@ def _bode(study, report, outdir):
 
     f = np.geomspace(50, 5000, 600)
     fig, ax = plt.subplots(1, 2, figsize=(10, 3.6))
-    sp = study.summary.get("_spec")
-    if sp is None:
+    s = study.spec
+    if s is None:
         plt.close(fig)
         return
-    from rotorlab.machining.turning_control.spec import TurningControlSpec
-
-    s = TurningControlSpec(**sp)
     for p in (0.0, float(s.shaft.n_passes)):
         G = design_plant(s, frozen_point(s, p, s.nominal_location))
         g = control.ss(G.A, G.B[:, 2:], G.C[2:], G.D[2:, 2:])
@@ -282,7 +279,6 @@ def run(outdir: str | Path, *, quick: bool = False) -> CaseOutput:
     spec = load_spec()
     with single_threaded():
         study = run_turning_study(spec, quick=quick)
-    study.summary["_spec"] = spec.to_dict()
     study.summary["sensitivity"] = _sensitivity(spec)
     report = Report("Chapter 7 — active chatter control in turning of a flexible stepped shaft")
     report.section("Choices", __doc__.split("Engineering choices")[1])
@@ -292,5 +288,4 @@ def run(outdir: str | Path, *, quick: bool = False) -> CaseOutput:
     report.table([r.__dict__ for r in rows])
     for name, r in study.results.items():
         r.save(outdir / f"chapter7_{name}.nc")
-    summ = {k: v for k, v in study.summary.items() if k != "_spec"}
-    return CaseOutput("chapter7", rows, report, summ)
+    return CaseOutput("chapter7", rows, report, study.summary)

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import typer
 
-from rotorlab.cli.common import check_out_dir, echo_summary, guarded, staged_output, write_summary
+from rotorlab.cli.common import check_out_dir, echo_summary, guarded, run_study_command
 
 _HELP = """Active vibration control of the chapter-5 rotor: mu feedback (D-K), adaptive
 feed-forward, the hybrid controller; measured goals and thesis comparisons.
@@ -23,26 +23,20 @@ Example: rotorlab avc src/rotorlab/data/avc_chapter5.toml --out results/avc --qu
 """
 
 
+def _headline(rep, summary: dict) -> None:
+    rep.section("Goals", None)
+    rep.table([{"goal": k, **{kk: str(vv) for kk, vv in v.items()}}
+               for k, v in summary["goals"].items()])
+
+
 def _run(config: Path, out: Path, quick: bool) -> dict:
     from rotorlab.avc.study import run_avc_study
     from rotorlab.cases.chapter5 import load_spec, write_figures
-    from rotorlab.report import Report
 
-    spec = load_spec(config)
-    study = run_avc_study(spec, quick=quick)
-    summary = dict(study.summary)
-    summary["config_file"] = str(config)
-    with staged_output(out) as stage:
-        for name, r in study.results.items():
-            r.save(stage / f"{name}.nc")
-        write_summary(stage / "summary.json", summary)
-        rep = Report(f"Rotor active vibration control: {config.name}")
-        rep.section("Goals", None)
-        rep.table([{"goal": k, **{kk: str(vv) for kk, vv in v.items()}}
-                   for k, v in summary["goals"].items()])
-        write_figures(study, rep)
-        rep.write(stage / "report.html")
-    return summary
+    return run_study_command(config, out, load_spec=load_spec,
+                             run=lambda spec: run_avc_study(spec, quick=quick),
+                             write_figures=write_figures, headline=_headline,
+                             title=f"Rotor active vibration control: {config.name}")
 
 
 def register(app: typer.Typer) -> None:

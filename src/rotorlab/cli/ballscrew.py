@@ -12,7 +12,7 @@ from pathlib import Path
 
 import typer
 
-from rotorlab.cli.common import check_out_dir, echo_summary, guarded, staged_output, write_summary
+from rotorlab.cli.common import check_out_dir, echo_summary, guarded, run_study_command
 from rotorlab.core import budget
 
 _HELP = """Precision control of a ball screw drive: position/mass-dependent plant, cascade
@@ -26,30 +26,22 @@ Example: rotorlab ballscrew src/rotorlab/data/ballscrew_chapter6.toml --out resu
 """
 
 
+def _headline(rep, summary: dict) -> None:
+    rep.section("Controllers at the design point", None)
+    rep.table([{"controller": k, "stable": v["stable"],
+                "Ms": f"{v['peak_sensitivity']:.2f}",
+                "crossovers (Hz)": ", ".join(f"{x:.0f}" for x in v["gain_crossovers_hz"])}
+               for k, v in summary["designs"].items()])
+
+
 def _run(config: Path, out: Path, quick: bool) -> dict:
     from rotorlab.cases.chapter6 import load_spec, write_figures
-    from rotorlab.core.threads import single_threaded
     from rotorlab.machining.ballscrew.study import run_ballscrew_study
-    from rotorlab.report import Report
 
-    spec = load_spec(config)
-    with single_threaded():
-        study = run_ballscrew_study(spec, quick=quick)
-    summary = dict(study.summary)
-    summary["config_file"] = str(config)
-    with staged_output(out) as stage:
-        for name, r in study.results.items():
-            r.save(stage / f"{name}.nc")
-        write_summary(stage / "summary.json", summary)
-        rep = Report(f"Ball screw drive control: {config.name}")
-        rep.section("Controllers at the design point", None)
-        rep.table([{"controller": k, "stable": v["stable"],
-                    "Ms": f"{v['peak_sensitivity']:.2f}",
-                    "crossovers (Hz)": ", ".join(f"{x:.0f}" for x in v["gain_crossovers_hz"])}
-                   for k, v in summary["designs"].items()])
-        write_figures(study, rep)
-        rep.write(stage / "report.html")
-    return summary
+    return run_study_command(config, out, load_spec=load_spec,
+                             run=lambda spec: run_ballscrew_study(spec, quick=quick),
+                             write_figures=write_figures, headline=_headline,
+                             title=f"Ball screw drive control: {config.name}")
 
 
 def register(app: typer.Typer) -> None:

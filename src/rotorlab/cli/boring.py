@@ -12,7 +12,7 @@ from pathlib import Path
 
 import typer
 
-from rotorlab.cli.common import check_out_dir, echo_summary, guarded, staged_output, write_summary
+from rotorlab.cli.common import check_out_dir, echo_summary, guarded, run_study_command
 
 _HELP = """Active chatter control of a boring bar: open-loop lobes with the exact bore error,
 the rotating bar under the thesis and the consistent chip forms, loop shaping / PD / PD^lambda
@@ -25,30 +25,22 @@ Example: rotorlab boring src/rotorlab/data/boring_chapter8.toml --out results/bo
 """
 
 
+def _headline(rep, summary: dict) -> None:
+    rep.section("Designs at the cutting point", None)
+    rep.table([{"controller": k, "peak force (N)": f"{v['peak_force_n']:.1f}",
+                "force after 1 s, std (N)": f"{v['late_std_n']:.2f}",
+                "depth margin": f"{v['stability']['depth_margin']:.2f}"}
+               for k, v in summary["responses"].items()])
+
+
 def _run(config: Path, out: Path, quick: bool) -> dict:
     from rotorlab.cases.chapter8 import load_spec, write_figures
-    from rotorlab.core.threads import single_threaded
     from rotorlab.machining.boring_control.study import run_boring_study
-    from rotorlab.report import Report
 
-    spec = load_spec(config)
-    with single_threaded():
-        study = run_boring_study(spec, quick=quick)
-    summary = dict(study.summary)
-    summary["config_file"] = str(config)
-    with staged_output(out) as stage:
-        for name, r in study.results.items():
-            r.save(stage / f"{name}.nc")
-        write_summary(stage / "summary.json", summary)
-        rep = Report(f"Active boring bar: {config.name}")
-        rep.section("Designs at the cutting point", None)
-        rep.table([{"controller": k, "peak force (N)": f"{v['peak_force_n']:.1f}",
-                    "force after 1 s, std (N)": f"{v['late_std_n']:.2f}",
-                    "depth margin": f"{v['stability']['depth_margin']:.2f}"}
-                   for k, v in summary["responses"].items()])
-        write_figures(study, rep)
-        rep.write(stage / "report.html")
-    return summary
+    return run_study_command(config, out, load_spec=load_spec,
+                             run=lambda spec: run_boring_study(spec, quick=quick),
+                             write_figures=write_figures, headline=_headline,
+                             title=f"Active boring bar: {config.name}")
 
 
 def register(app: typer.Typer) -> None:

@@ -195,3 +195,50 @@ def echo_summary(summary: dict, keys: list[str] | None = None) -> None:
 
 def is_tty() -> bool:
     return sys.stderr.isatty()
+
+
+def run_study_command(config: Path, out: Path, *, load_spec, run, write_figures, title: str,
+                      headline=None) -> dict:
+    """What every application command (``avc``, ``ballscrew``, ``turning``, ``boring``) does:
+    parse the file into a spec, run the study on single-threaded BLAS, then write each result
+    (``NAME.nc``), ``summary.json`` and ``report.html`` into ``out`` at once.
+
+    Parameters
+    ----------
+    config, out : Path
+        The TOML file and the output directory.
+    load_spec : callable
+        ``load_spec(config) -> spec`` (the chapter's parser; raises ParameterError).
+    run : callable
+        ``run(spec) -> study`` with ``study.summary`` (dict) and ``study.results`` (name ->
+        Result).
+    write_figures : callable
+        ``write_figures(study, report)``: the chapter's figures.
+    title : str
+        The report's title.
+    headline : callable, optional
+        ``headline(report, summary)``: a first section (a table of the headline figures).
+
+    Returns
+    -------
+    dict
+        The summary written (with ``config_file``).
+    """
+    from rotorlab.core.threads import single_threaded
+    from rotorlab.report import Report
+
+    spec = load_spec(config)
+    with single_threaded():
+        study = run(spec)
+    summary = dict(study.summary)
+    summary["config_file"] = str(config)
+    with staged_output(out) as stage:
+        for name, result in study.results.items():
+            result.save(stage / f"{name}.nc")
+        write_summary(stage / "summary.json", summary)
+        report = Report(title)
+        if headline is not None:
+            headline(report, summary)
+        write_figures(study, report)
+        report.write(stage / "report.html")
+    return summary

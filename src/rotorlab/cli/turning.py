@@ -12,7 +12,7 @@ from pathlib import Path
 
 import typer
 
-from rotorlab.cli.common import echo_summary, guarded, staged_output, write_summary
+from rotorlab.cli.common import echo_summary, guarded, run_study_command
 
 _HELP = """Active chatter control in turning of a flexible stepped shaft: LPV plant over
 (pass, tool location), velocity feedback, nominal H-infinity and polytopic LPV H-infinity
@@ -26,31 +26,22 @@ Example: rotorlab turning src/rotorlab/data/turning_chapter7.toml --out results/
 """
 
 
+def _headline(rep, summary: dict) -> None:
+    rep.section("Case at the nominal location", None)
+    rep.table([{"pass": p, **{k: f"{1e6 * v['critical_depth_m']:.0f} um"
+                              + (" (stable up to depth_max)" if v["stable_up_to_depth_max"] else "")
+                              for k, v in row.items()}}
+               for p, row in summary["case"].items() if p.startswith("pass ")])
+
+
 def _run(config: Path, out: Path, quick: bool) -> dict:
     from rotorlab.cases.chapter7 import load_spec, write_figures
-    from rotorlab.core.threads import single_threaded
     from rotorlab.machining.turning_control.study import run_turning_study
-    from rotorlab.report import Report
 
-    spec = load_spec(config)
-    with single_threaded():
-        study = run_turning_study(spec, quick=quick)
-    summary = dict(study.summary)
-    summary["config_file"] = str(config)
-    with staged_output(out) as stage:
-        for name, r in study.results.items():
-            r.save(stage / f"{name}.nc")
-        write_summary(stage / "summary.json", summary)
-        study.summary["_spec"] = spec.to_dict()
-        rep = Report(f"Turning chatter control: {config.name}")
-        rep.section("Case at the nominal location", None)
-        rep.table([{"pass": p, **{k: f"{1e6 * v['critical_depth_m']:.0f} um"
-                                  + (" (stable up to depth_max)" if v["stable_up_to_depth_max"] else "")
-                                  for k, v in row.items()}}
-                   for p, row in summary["case"].items() if p.startswith("pass ")])
-        write_figures(study, rep)
-        rep.write(stage / "report.html")
-    return summary
+    return run_study_command(config, out, load_spec=load_spec,
+                             run=lambda spec: run_turning_study(spec, quick=quick),
+                             write_figures=write_figures, headline=_headline,
+                             title=f"Turning chatter control: {config.name}")
 
 
 def register(app: typer.Typer) -> None:

@@ -84,11 +84,13 @@ class TimeResponses(Result):
 
 @dataclass
 class TurningStudy:
-    """Outcome of :func:`run_turning_study`: ``summary`` (JSON-safe), ``results``, ``controllers``."""
+    """Outcome of :func:`run_turning_study`: ``summary`` (JSON-safe), ``results``,
+    ``controllers`` and the ``spec`` that produced them."""
 
     summary: dict
     results: dict[str, Result] = field(default_factory=dict)
     controllers: dict = field(default_factory=dict)
+    spec: TurningControlSpec | None = None
 
 
 def actuator_authority(spec: TurningControlSpec) -> dict:
@@ -319,4 +321,4 @@ def run_turning_study(spec: TurningControlSpec, quick: bool = False, simulate: b
             summ["pass_simulation"]["fixed_controllers"] = others
         tick("pass simulation", t)
     summ["timings_s"]["total"] = round(time.perf_counter() - t0, 2)
-    return TurningStudy(jsonable(summ), res, ctl)
+    return TurningStudy(jsonable(summ), res, ctl, spec)

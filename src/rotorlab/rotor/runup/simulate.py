@@ -45,6 +45,8 @@ from rotorlab.rotor.runup.profile import (
 )
 
 _log = logging.getLogger(__name__)
+#: Run-ups estimated to take at least this long (s) log a stage line at INFO level.
+LOG_RUNUP_ABOVE_S = 10.0
 
 __all__ = ["RunupSpec", "FeedbackControllerSpec", "ExternalForce", "RunupResult", "simulate_runup"]
 
@@ -529,8 +531,11 @@ def simulate_runup(model, spec: RunupSpec, *, bearing: BallBearingSpec | None = 
     # from Python (a KeyboardInterrupt inside the kernel can crash the interpreter)
     from rotorlab.core.budget import format_seconds
 
-    _log.info("run-up of '%s': integrating %g s (estimated %s)", model.name, t_end,
-              format_seconds(est.seconds))
+    # a stage line only for a long run-up: studies run hundreds of short ones, whose lines
+    # would bury the stages a user follows (they stay at DEBUG level)
+    _log.log(logging.INFO if est.seconds >= LOG_RUNUP_ABOVE_S else logging.DEBUG,
+             "run-up of '%s': integrating %g s (estimated %s)", model.name, t_end,
+             format_seconds(est.seconds))
     with deferred_sigint() as flag:
         def _between(t, n_accepted):
             flag.check()
