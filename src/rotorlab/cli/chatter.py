@@ -6,23 +6,18 @@ measurement settings), and optional ``[regulate]`` (spindle-speed regulation of 
 cuts) and ``[cnn]`` (a CNN trained on a simulated grid; needs the optional torch) tables.
 Bundled example: ``src/rotorlab/data/chatter_chapter9.toml``.
 
-Per cut the command calls :func:`~rotorlab.machining.milling_sim.simulate_milling`,
-:func:`~rotorlab.machining.milling_sim.floquet_label` (the verdict: the class of the dominant
-Floquet multiplier of eq 9.14) and the indicators of :mod:`rotorlab.signal.indicators` on the
-measured channels (once-per-revolution section, dominant chatter frequency, HHT band, STFT and
-tool-locus images); :func:`~rotorlab.machining.speed_regulation.regulate_speed` for the
-chattering cuts; :mod:`rotorlab.ml` for the classifier. No physics here.
+The workflow is :func:`rotorlab.machining.chatter_study.run_chatter_study` (cuts, Floquet
+verdicts, indicators, speed regulation, CNN); this command parses the file, calls it and writes
+the simulations, ``summary.json`` and the report. No physics here.
 """
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
-import numpy as np
 import typer
 
-from rotorlab.cli.common import check_out_dir, guarded, is_tty, staged_output, write_summary
+from rotorlab.cli.common import check_out_dir, guarded, staged_output, write_summary
 from rotorlab.core import budget
 
 _HELP = """Milling chatter: time-domain simulation of every cut (speeds x depths), Floquet
@@ -36,159 +31,6 @@ regulation_<speed>rpm_<depth>mm.nc per regulated cut and report.html into --out.
 
 Example: rotorlab chatter src/rotorlab/data/chatter_chapter9.toml --out results/chatter
 """
-
-
-def _tag(speed_rpm: float, depth_m: float) -> str:
-    """File-name tag of a cut, e.g. ``2125rpm_4mm``."""
-    return f"{speed_rpm:g}rpm_{1e3 * depth_m:g}mm"
-
-
-def _progress(items, desc: str):
-    from tqdm import tqdm
-
-    return tqdm(items, desc=desc, unit="cut", file=sys.stderr, disable=not is_tty(), leave=False)
-
-
-def _measure(sim, cut, rng):
-    """Measured channels of the steady part: tool locus (100/rev) and the resampled x (noisy)."""
-    from rotorlab.signal.stft import add_noise
-
-    xl, yl = sim.per_revolution(100)
-    t0 = float(sim.data["time_s"].values[sim.steady.start])
-    tm, xm, _ = sim.sampled(cut.measurement_rate_hz, start_s=t0)
-    if cut.snr_db is not None:
-        xl, yl = add_noise(xl, cut.snr_db, rng), add_noise(yl, cut.snr_db, rng)
-        xm = add_noise(xm, cut.snr_db, rng)
-    return xl, yl, tm, xm
-
-
-def _indicators(sim, lab, xl, yl, xm, fs) -> dict:
-    from rotorlab.signal.indicators import (
-        dominant_chatter_frequency,
-        hht,
-        nearest_member,
-        once_per_rev_indicator,
-    )
-
-    opr = once_per_rev_indicator(xl[::100], yl[::100], xl, yl)
-    tooth_hz = 1.0 / float(sim.data.attrs["tooth_period_s"])
-    f_ch = dominant_chatter_frequency(xm, fs, tooth_hz, fmax=fs / 2)
-    lo, hi = hht(xm, fs, max_imf=5).frequency_range()
-    return {"once_per_rev_verdict": opr["verdict"], "once_per_rev_spread": opr["spread"],
-            "period_two_ratio": opr["period_two_ratio"], "chatter_frequency_hz": f_ch,
-            "nearest_floquet_frequency_hz": nearest_member(f_ch, lab["chatter_frequencies_hz"]),
-            "hht_band_hz": [lo, hi]}
-
-
-def _check_cost(cfg, pts) -> None:
-    """Refuse, before the first cut, a set of cuts that exhausts memory or runs for hours."""
-    from rotorlab.machining.milling_sim import estimate_milling, steps_per_tooth
-
-    teeth = int(cfg.milling.n_teeth)
-    ests = [estimate_milling(cfg.milling, int(np.ceil(cfg.cut.duration * n * teeth / 60.0 * steps_per_tooth(
-        n, teeth, cfg.cut.sample_rate_hz)))) for n, _ in pts]
-    biggest = max(ests, key=lambda e: e.memory_bytes)
-    budget.check(budget.Estimate(
-        f"The {len(pts)} simulated cuts of [cut]", biggest.memory_bytes,
-        sum(e.seconds for e in ests), f"{len(pts)} cuts, the largest {biggest.counts}",
-        "use fewer speeds or depths, a lower sample_rate_hz or a shorter duration."))
-
-
-def _cuts(cfg, stage: Path) -> tuple[list[dict], dict]:
-    """Simulate, label and measure every cut; save each simulation. Returns entries and plot data."""
-    from rotorlab.machining.milling_sim import floquet_label, simulate_milling
-
-    cut = cfg.cut
-    pts = [(float(n), float(w)) for w in cut.depths for n in cut.speeds_rpm]
-    _check_cost(cfg, pts)
-    rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(cut.seed).spawn(len(pts))]
-    entries, plots = [], {}
-    for (n, w), rng in zip(_progress(pts, "cuts"), rngs, strict=True):
-        sim = simulate_milling(cfg.milling, n, w, feed_per_tooth_m=cut.feed_per_tooth,
-                               duration_s=cut.duration, fs_hz=cut.sample_rate_hz, contact=cut.contact)
-        lab = floquet_label(cfg.milling, n, w)
-        xl, yl, tm, xm = _measure(sim, cut, rng)
-        name = f"cut_{_tag(n, w)}.nc"
-        sim.save(stage / name)
-        entries.append({
-            "speed_rpm": n, "depth_m": w, "verdict": lab["label"], "chatter": lab["label"] != "stable",
-            "floquet": {"label": lab["label"], "modulus": lab["modulus"], "multiplier": lab["multiplier"],
-                        "chatter_frequencies_hz": lab["chatter_frequencies_hz"]},
-            "simulation": sim.summary(),
-            "indicators": _indicators(sim, lab, xl, yl, xm, cut.measurement_rate_hz),
-            "file": name})
-        plots[(n, w)] = (sim, xl, yl, tm, xm)
-    return entries, plots
-
-
-def _regulate(cfg, entries, stage: Path) -> tuple[list[dict], dict]:
-    """Regulate the speed of every chattering cut; the new speed's Floquet class is added."""
-    from rotorlab.machining.milling_sim import floquet_label
-    from rotorlab.machining.speed_regulation import regulate_speed
-
-    reg = cfg.regulate
-    out, results = [], {}
-    todo = [e for e in entries if e["chatter"]]
-    for e in _progress(todo, "regulation"):
-        n, w = e["speed_rpm"], e["depth_m"]
-        r = regulate_speed(cfg.milling, n, w, window=reg.window, n_speeds=reg.n_speeds, margin=reg.margin,
-                           duration_s=cfg.cut.duration, feed_per_tooth_m=cfg.cut.feed_per_tooth,
-                           choose=reg.choose, n_candidates=reg.n_candidates)
-        s = r.summary()
-        new = float(s["new_speed_rpm"])
-        s["moved"] = new != n
-        s["new_speed_floquet"] = floquet_label(cfg.milling, new, w)["label"] if s["moved"] else e["verdict"]
-        s["file"] = f"regulation_{_tag(n, w)}.nc"
-        r.save(stage / s["file"])
-        e["regulation"] = {"new_speed_rpm": new, "suppressed": s.get("suppressed", False),
-                           "new_speed_floquet": s["new_speed_floquet"]}
-        out.append(s)
-        results[(n, w)] = r
-    return out, results
-
-
-def _split(y, fraction: float, rng) -> np.ndarray:
-    """Stratified test mask: ``fraction`` of every class (at least one when it has two or more)."""
-    test = np.zeros(y.size, bool)
-    for c in np.unique(y):
-        idx = rng.permutation(np.flatnonzero(y == c))
-        k = int(round(fraction * idx.size))
-        if idx.size >= 2:
-            k = min(max(k, 1), idx.size - 1)
-        else:
-            k = 0
-        test[idx[:k]] = True
-    return test
-
-
-def _cnn(cfg, workers: int) -> tuple[dict, np.ndarray]:
-    """Simulate the grid, train on the stratified training part, score the held-out part."""
-    from rotorlab.machining.milling_sim import LABELS
-    from rotorlab.ml.chatter_dataset import dataset_arrays, simulate_dataset
-    from rotorlab.ml.cnn import ChatterCNN, confusion_matrix
-
-    c, cut = cfg.cnn, cfg.cut
-    typer.echo(f"simulating the CNN grid ({len(c.depths)} x {len(c.speeds_rpm)} points)...", err=True)
-    ds = simulate_dataset(c.depths, c.speeds_rpm, spec=cfg.milling, duration_s=cut.duration,
-                          transient_s=c.transient, snr_db=cut.snr_db, size=c.size,
-                          stft_fs_hz=cut.measurement_rate_hz, feed_per_tooth_m=cut.feed_per_tooth,
-                          random_state=c.random_state, workers=workers)
-    X, y, sp, dp = dataset_arrays(ds, c.image)
-    test = _split(y, c.test_fraction, np.random.default_rng(c.random_state))
-    typer.echo(f"training the CNN ({int((~test).sum())} images, {c.epochs} epochs)...", err=True)
-    clf = ChatterCNN(epochs=c.epochs, random_state=c.random_state).fit(X[~test], y[~test])
-    pred = clf.predict(X[test])
-    C = confusion_matrix(y[test], pred, list(range(len(LABELS))))
-    summary = {"image": c.image, "n_points": int(y.size), "n_train": int((~test).sum()),
-               "n_test": int(test.sum()),
-               "class_counts": dict(zip(LABELS, np.bincount(y, minlength=len(LABELS)).tolist(), strict=True)),
-               "test_accuracy": float(np.mean(pred == y[test])) if test.any() else None,
-               "train_accuracy": float(clf.score(X[~test], y[~test])),
-               "confusion": C.tolist(), "labels": list(LABELS),
-               "test_points": [{"speed_rpm": float(a), "depth_m": float(b), "label": LABELS[int(t)],
-                                "predicted": LABELS[int(p)]}
-                               for a, b, t, p in zip(sp[test], dp[test], y[test], pred, strict=True)]}
-    return summary, C
 
 
 def _cut_figure(sim, xl, yl, tm, xm, fs, title):
@@ -298,33 +140,19 @@ def run_chatter(config: Path, out: Path, workers: int = 1) -> dict:
         Invalid config, or ``[cnn]`` enabled without torch installed.
     """
     from rotorlab.machining.chatter_config import ChatterConfig
+    from rotorlab.machining.chatter_study import run_chatter_study
 
     config = Path(config)
     cfg = ChatterConfig.from_toml(config)
-    use_cnn = cfg.cnn is not None and cfg.cnn.enabled
-    if use_cnn:
-        from rotorlab.ml.cnn import require_torch
-
-        require_torch()  # fail before any work
-    use_reg = cfg.regulate is not None and cfg.regulate.enabled
-    summary: dict = {"config": str(config), "spec": cfg.to_dict()}
-    warn = []
-    if use_reg and (cfg.cut.contact != "fly_over" or cfg.cut.sample_rate_hz != 20000.0):
-        warn.append("the regulation's detection and verification runs use the fly-over model at 20 kHz")
+    study = run_chatter_study(cfg, workers)
+    summary = {"config": str(config), **study.summary}
     with staged_output(out) as stage:
-        entries, plots = _cuts(cfg, stage)
-        summary["cuts"] = entries
-        summary["verdicts"] = {f"{e['speed_rpm']:g} rpm, {1e3 * e['depth_m']:g} mm": e["verdict"] for e in entries}
-        regs, C = {}, None
-        summary["regulation"] = None
-        if use_reg:
-            summary["regulation"], regs = _regulate(cfg, entries, stage)
-        summary["cnn"] = None
-        if use_cnn:
-            summary["cnn"], C = _cnn(cfg, workers)
-        summary["warnings"] = warn
+        for name, sim in study.simulations.items():
+            sim.save(stage / name)
+        for e in summary["regulation"] or []:
+            study.regulations[(e["speed_rpm"], e["depth_m"])].save(stage / e["file"])
         write_summary(stage / "summary.json", summary)
-        _report(cfg, config, summary, plots, regs, C, stage)
+        _report(cfg, config, summary, study.measured, study.regulations, study.confusion, stage)
     return summary
 
 
