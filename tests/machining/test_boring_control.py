@@ -209,3 +209,24 @@ def test_simulated_rb_growth_per_revolution_equals_engine_multiplier(form, depth
     g = np.exp(np.polyfit(k[k >= 40], np.log(D[k >= 40]), 1)[0])
     assert mu > 1.0
     assert g == pytest.approx(mu, rel=3e-3)
+
+
+def test_fopd_design_never_needs_more_peak_force_than_the_pd():
+    # Reference: property of the optimisation -- the PD^lambda search set (lam in [0.3, 1])
+    # contains the PD (lam = 1 is exactly the PD law, the same sampled controller), the PD is a
+    # start point and the best feasible point of all evaluations is kept, so on the same problem
+    # peak(PD^lambda) <= peak(PD). Tolerance 1e-9 relative: the same deterministic simulation.
+    from rotorlab.machining.boring_control.design import Evaluator, design_fopd, design_pd
+
+    spec = BoringControlSpec(depth=6e-4, feed=2e-5, max_evaluations=8, design_duration_s=0.3,
+                             pd={"n_grid": 5})
+    ev = Evaluator(spec)
+    pd, r_pd = design_pd(spec, ev)
+    fo, r_fo = design_fopd(spec, pd.kp, ev, pd=pd)
+    assert r_fo["peak_force_n"] <= r_pd["peak_force_n"] * (1 + 1e-9)
+    assert r_fo["feasible"] and r_fo["verified"]["stable"]
+    # evaluations are counted per optimisation, not the evaluator's shared running count
+    assert r_fo["evaluations"] == (r_fo["optimiser_evaluations"] + r_fo["start_evaluations"]
+                                   + r_fo["fallback_evaluations"])
+    assert r_fo["evaluations"] < ev.n_eval
+    assert r_fo["converged"] is False     # 8 evaluations: Nelder-Mead stops at its limit, flagged

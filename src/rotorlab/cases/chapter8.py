@@ -55,6 +55,20 @@ def _rel_status(ours, thesis, tol):
     return "agrees" if np.isfinite(ours) and abs(ours / thesis - 1) <= tol else "differs"
 
 
+def _opt(rec: dict) -> str:
+    """Name of the optimiser of a design record."""
+    return str(rec.get("optimiser", "optimiser"))
+
+
+def _ordering(pk: dict) -> str:
+    """``"a 300 > b 127 = c 127"``: descending peak forces (N), "=" within 0.5 %."""
+    keys = sorted(pk, key=pk.get, reverse=True)
+    out = f"{keys[0]} {pk[keys[0]]:.0f}"
+    for a, b in zip(keys, keys[1:], strict=False):
+        out += (" = " if abs(pk[a] - pk[b]) <= 0.005 * pk[a] else " > ") + f"{b} {pk[b]:.0f}"
+    return out
+
+
 def rows_from_summary(s: dict) -> list[ValidationRow]:
     """Validation rows of a study summary."""
     rows = []
@@ -100,11 +114,27 @@ def rows_from_summary(s: dict) -> list[ValidationRow]:
         c = d[key]["controller"]
         gains = (f"order {c.get('order')}, W1 gain {c.get('weight_gain')}" if key == "loop_shaping" else
                  f"kp {c['kp_N_per_m']:.3g} N/m, kd {c['kd']:.3g}, lam {c['lam']:.3g}")
+        if key != "loop_shaping":
+            n_ev = d[key].get("optimiser_evaluations")
+            gains += (f"; {_opt(d[key])} converged in {n_ev} evaluations" if d[key].get("converged")
+                      else f"; NOT CONVERGED: {_opt(d[key])} stopped after {n_ev} evaluations "
+                      f"({d[key].get('optimiser_message', '')})")
+        why = ("engagement transient at full depth; gains optimised for minimum peak force "
+               "subject to depth margin 1.05 and the settling bound (not given in the thesis)")
+        if key == "fopd":
+            pd_pk = r["pd"]["peak_force_n"]
+            if c["lam"] >= 0.999:
+                gains += (f"; the optimum is the PD itself (lambda -> 1, {r[key]['peak_force_n']:.0f} vs PD "
+                          f"{pd_pk:.0f} N): with this model PD^lambda does not beat PD")
+            else:
+                gains += f"; {100 * (r[key]['peak_force_n'] / pd_pk - 1):+.0f} % vs the PD"
+            why += ("; the search over lam in [0.3, 1] starts from the map guess and from the PD (lam = 1) and "
+                    "keeps the best feasible point. At the chatter frequency w a PD^lambda adds damping "
+                    "kd w^lam sin(lam pi/2) for a force kd w^lam |x|: 1/sin(lam pi/2) times the PD's force per "
+                    "damping, so lam < 1 costs force here")
         rows.append(_row("Section 8.5.4 (b)", f"SB 0.6 mm, 20 um/rev: peak control force, {name} (N)",
                          f"~{_t(tk):g}", f"{r[key]['peak_force_n']:.0f} ({gains})", "30 %",
-                         _rel_status(r[key]["peak_force_n"], _t(tk), 0.3),
-                         "engagement transient at full depth; gains optimised for minimum peak force "
-                         "subject to depth margin 1.05 and the settling bound (not given in the thesis)"))
+                         _rel_status(r[key]["peak_force_n"], _t(tk), 0.3), why))
     be_cl = s.get("bore_error_closed_loop")
     if be_cl:
         rad = be_cl["spectral_radius"]
@@ -146,9 +176,9 @@ def rows_from_summary(s: dict) -> list[ValidationRow]:
                          "current mode: the nonlinear force law with the air-gap change at the actuator; the "
                          "control current saturates at the bias current"))
     pk = {k: r[k]["peak_force_n"] for k in ("loop_shaping", "pd", "fopd")}
-    order_ok = pk["fopd"] < pk["pd"] < pk["loop_shaping"]
+    order_ok = pk["fopd"] < 0.995 * pk["pd"] and pk["pd"] < 0.995 * pk["loop_shaping"]   # "=" is not ">"
     rows.append(_row("Section 8.5.4 (b)", "ordering of the peak forces", "LSDP > PD > PD^lambda",
-                     " > ".join(sorted(pk, key=pk.get, reverse=True)), "ordering",
+                     _ordering(pk), "ordering",
                      "agrees" if order_ok else "differs",
                      "at the chatter frequency w a PD^lambda adds damping kd w^lam sin(lam pi/2) for a force "
                      "kd w^lam |x|: for the same critical depth it needs 1/sin(lam pi/2) times the PD's force "

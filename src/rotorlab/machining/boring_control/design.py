@@ -11,8 +11,17 @@
   subject to stability (depth margin) and a settling bound.
 * **PD^lambda** (:func:`design_fopd`): map over ``(kd, lam)`` at the PD's ``kp`` for the first
   guess (the thesis's ``sqrt(Kd)`` rule is dimensionally inconsistent; we take the smallest
-  stabilising ``kd`` at ``lam_initial`` from the map), then the same optimiser over
-  ``(kp, kd, lam)``.
+  stabilising ``kd`` at ``lam_initial`` from the map); the PD design itself, ``(kp_pd, kd_pd,
+  lam = 1)``, is a second start candidate (``lam = 1`` lies in the search interval), and the
+  same optimiser (bounded in ``lam``) runs over ``(kp, kd, lam)`` from the cheaper of the two.
+  Since the best feasible point of all evaluations is kept, the PD^lambda never needs more
+  peak force than the PD on the same problem; with this model its optimum is at or near
+  ``lam = 1`` (at the chatter frequency a PD^lambda buys damping ``kd w^lam sin(lam pi/2)`` for
+  a force ``kd w^lam |x|``: ``1/sin(lam pi/2)`` times the PD's force per damping).
+
+Each record carries ``optimiser_evaluations`` (``res.nfev`` of that optimisation, not a shared
+count), ``evaluations`` (with the start and fallback points) and ``converged``
+(``res.success``: ``False`` when the optimiser stopped at ``max_evaluations``).
 
 Constraints are handled by penalties; the optimiser's best *feasible* point is returned and
 verified again. A design that cannot be made stable raises
@@ -105,9 +114,23 @@ def stability_map(ev: Evaluator, make, xs, ys) -> np.ndarray:
     return out
 
 
-def _optimise(ev: Evaluator, make, x0, scale, what: str, fallback=()):
-    """Minimise the penalised cost from ``x0``; if no feasible point was met, try ``fallback``
-    (map points, in order) before giving up with :class:`UnstableError`."""
+def _optimise(ev: Evaluator, make, x0, scale, what: str, fallback=(), starts=(), bounds=None):
+    """Minimise the penalised cost; the best *feasible* point of all evaluations is kept.
+
+    ``starts`` (points, unscaled) are evaluated first and the optimiser starts from the cheapest
+    of them and ``x0``; if no feasible point was met, ``fallback`` (map points, in order) is
+    tried before giving up with :class:`UnstableError`. ``bounds`` (unscaled ``(lo, hi)`` per
+    coordinate) are passed to the optimiser.
+
+    Returns
+    -------
+    best : dict
+        ``cost``, ``ctrl``, ``rec`` of the best feasible point.
+    info : dict
+        ``optimiser_evaluations`` (``res.nfev`` of this optimisation), ``start_evaluations``,
+        ``fallback_evaluations``, ``evaluations`` (their sum), ``converged`` (``res.success``),
+        ``optimiser_message``, ``start`` (the optimiser's unscaled start point).
+    """
     from scipy.optimize import minimize
 
     best = {"cost": np.inf, "ctrl": None, "rec": None}
@@ -122,19 +145,33 @@ def _optimise(ev: Evaluator, make, x0, scale, what: str, fallback=()):
         return c
 
     s = ev.spec
+    cands = [np.asarray(x0, float)] + [np.asarray(x, float) for x in starts]
+    if len(cands) > 1:
+        costs = [f(x / scale) for x in cands]
+        x_start = cands[int(np.argmin(costs))]
+    else:
+        x_start = cands[0]
+    n_start = len(cands) if len(cands) > 1 else 0
     opts = {"maxfev": s.max_evaluations, "xatol": 1e-3, "fatol": 0.05} if s.optimiser == "Nelder-Mead" \
         else {"maxfev": s.max_evaluations, "xtol": 1e-3, "ftol": 1e-4}
-    res = minimize(f, np.asarray(x0, float) / scale, method=s.optimiser, options=opts)
+    zb = None if bounds is None else [(lo / sc, hi / sc) for (lo, hi), sc in zip(bounds, scale, strict=True)]
+    res = minimize(f, x_start / scale, method=s.optimiser, options=opts, bounds=zb)
+    n_fb = 0
     for x in fallback:
         if best["ctrl"] is not None:
             break
         f(np.asarray(x, float) / scale)
+        n_fb += 1
+    n_total = int(res.nfev) + n_start + n_fb
     if best["ctrl"] is None:
         raise UnstableError(message(f"The {what} design", "a stabilising controller meeting the depth "
                                     f"margin {s.depth_margin:g} and the settling bound", "no feasible point "
-                                    f"in {ev.n_eval} evaluations", "raise the gain bounds, relax settle_fraction "
+                                    f"in {n_total} evaluations", "raise the gain bounds, relax settle_fraction "
                                     "/ settle_time_s, or reduce the depth of cut."))
-    return best, res
+    info = {"optimiser_evaluations": int(res.nfev), "start_evaluations": n_start, "fallback_evaluations": n_fb,
+            "evaluations": n_total, "converged": bool(res.success), "optimiser_message": str(res.message),
+            "start": [float(v) for v in x_start]}
+    return best, info
 
 
 def _final_check(ev: Evaluator, ctrl: Controller, what: str) -> dict:
@@ -170,18 +207,38 @@ def design_pd(spec: BoringControlSpec, ev: Evaluator | None = None) -> tuple[Con
     scale = np.array([max(p.kp_max, 1.0), p.kd_max]) * 0.1
     order = sorted(zip(*np.nonzero(ok), strict=True), key=lambda ij: (kds[ij[1]], kps[ij[0]]))
     fb = [np.array([kps[a], kds[b]]) for a, b in order[1:12]]
-    best, res = _optimise(ev, make, x0 + np.array([0.02 * scale[0], 0.0]), scale, "PD", fb)
+    best, info = _optimise(ev, make, x0 + np.array([0.02 * scale[0], 0.0]), scale, "PD", fb)
     ctrl = best["ctrl"]
     st = _final_check(ev, ctrl, "PD")
     rec = {"map": {"kp": kps.tolist(), "kd": kds.tolist(), "depth_margin": M.tolist()},
-           "first_guess": {"kp": float(x0[0]), "kd": float(x0[1])}, "evaluations": ev.n_eval,
-           "optimiser": spec.optimiser, "optimiser_message": str(res.message), **best["rec"],
-           "verified": st}
+           "first_guess": {"kp": float(x0[0]), "kd": float(x0[1])}, "optimiser": spec.optimiser,
+           **info, **best["rec"], "verified": st}
     return Controller("pd", ctrl.kp, ctrl.kd, filter_hz=fz, info={"design": "map + " + spec.optimiser}), rec
 
 
-def design_fopd(spec: BoringControlSpec, kp0: float, ev: Evaluator | None = None) -> tuple[Controller, dict]:
-    """PD^lambda design (Figure 8.8): map over (kd, lam) at ``kp0`` (N/m), then the optimiser."""
+def design_fopd(spec: BoringControlSpec, kp0: float, ev: Evaluator | None = None,
+                pd: Controller | None = None) -> tuple[Controller, dict]:
+    """PD^lambda design (Figure 8.8): map over (kd, lam) at ``kp0`` (N/m), then the optimiser.
+
+    Parameters
+    ----------
+    spec : BoringControlSpec
+    kp0 : float
+        Proportional gain of the map (N/m) (the PD design's).
+    ev : Evaluator, optional
+        Shared evaluator (the same problem as the PD design's).
+    pd : Controller, optional
+        The PD design. If given and ``lam = 1`` lies in ``lam_bounds``, ``(kp_pd, kd_pd, 1)``
+        (exactly the PD) is a start candidate: the optimiser starts from the cheaper of it and
+        the map guess, and the best feasible point of all evaluations is returned, so the
+        PD^lambda design never needs more peak force than the PD on the same problem.
+
+    Returns
+    -------
+    (Controller, dict)
+        The design and its record (map, first guess, ``optimiser_evaluations`` of this
+        optimisation, ``converged``, ``optimiser_message``, ``lam_at_bound``, metrics, ``verified``).
+    """
     ev = Evaluator(spec) if ev is None else ev
     fz = (spec.filter.low_hz, spec.filter.high_hz)
     lo, hi = spec.fopd.lam_bounds
@@ -206,19 +263,29 @@ def design_fopd(spec: BoringControlSpec, kp0: float, ev: Evaluator | None = None
             M[a, b] = st["depth_margin"] if st["stable"] else 0.0
     a0 = int(np.argmin(np.abs(lams - spec.fopd.lam_initial)))
     good = np.nonzero(M[a0] >= spec.depth_margin * 1.02)[0]
-    if good.size == 0:
+    starts = []
+    if pd is not None and lo <= 1.0 <= hi:
+        starts.append(np.array([pd.kp, pd.kd, 1.0]))
+    if good.size == 0 and not starts:
         raise UnstableError(message("The PD^lambda stability map", f"a stabilising kd at lam = {lams[a0]:.3g}",
                                     f"max margin {M[a0].max():.3g}", "widen lam_bounds or raise pd.kd_max."))
-    x0 = np.array([kp0, kd_of(lams[a0], kd_grid[good[0]]), lams[a0]])
+    if good.size:
+        x0 = np.array([kp0, kd_of(lams[a0], kd_grid[good[0]]), lams[a0]])
+        fb = [np.array([kp0, kd_of(lams[a0], kd_grid[b]), lams[a0]]) for b in good[1:12]]
+        x_map = x0 + np.array([0.02 * max(spec.pd.kp_max, 1.0) * 0.1, 0.0, 0.0])
+    else:                                       # no map point: start at the PD
+        x0 = starts[0]
+        fb, x_map = [], starts.pop(0)
     scale = np.array([max(spec.pd.kp_max, 1.0) * 0.1, x0[1], 0.2])
-    fb = [np.array([kp0, kd_of(lams[a0], kd_grid[b]), lams[a0]]) for b in good[1:12]]
-    best, res = _optimise(ev, make, x0 + np.array([0.02 * scale[0], 0.0, 0.0]), scale, "PD^lambda", fb)
+    bounds = [(0.0, np.inf), (0.0, np.inf), (lo, hi)]
+    best, info = _optimise(ev, make, x_map, scale, "PD^lambda", fb, starts=starts, bounds=bounds)
     ctrl = best["ctrl"]
     st = _final_check(ev, ctrl, "PD^lambda")
     rec = {"map": {"lam": lams.tolist(), "kd_ratio": kd_grid.tolist(), "depth_margin": M.tolist()},
            "first_guess": {"kp": float(x0[0]), "kd": float(x0[1]), "lam": float(x0[2])},
-           "evaluations": ev.n_eval, "optimiser": spec.optimiser, "optimiser_message": str(res.message),
-           **best["rec"], "verified": st}
+           "pd_start": None if pd is None else {"kp": pd.kp, "kd": pd.kd, "lam": 1.0},
+           "optimiser": spec.optimiser, **info, **best["rec"], "verified": st,
+           "lam_at_bound": bool(ctrl.lam <= lo + 1e-6 or ctrl.lam >= hi - 1e-6)}
     return Controller("fopd", ctrl.kp, ctrl.kd, ctrl.lam, filter_hz=fz,
                       info={"design": "map + " + spec.optimiser}), rec
 

@@ -179,8 +179,8 @@ def run_boring_study(spec: BoringControlSpec, quick: bool = False) -> BoringStud
     ----------
     spec : BoringControlSpec
     quick : bool
-        Fewer lobe speeds, optimiser evaluations and loop-shaping weights, 1 s responses, no
-        stability-only sensitivity.
+        Fewer lobe speeds, optimiser evaluations (at most 60) and loop-shaping weights, 1 s
+        responses, no stability-only sensitivity.
 
     Returns
     -------
@@ -195,7 +195,7 @@ def run_boring_study(spec: BoringControlSpec, quick: bool = False) -> BoringStud
     t0 = time.perf_counter()
     if quick:
         w = [g for g in spec.loop_shaping.weight_gains if g in (1.0, 1.5, 3.0)] or spec.loop_shaping.weight_gains
-        spec = spec.replace(max_evaluations=min(spec.max_evaluations, 20), duration_s=min(spec.duration_s, 1.0),
+        spec = spec.replace(max_evaluations=min(spec.max_evaluations, 60), duration_s=min(spec.duration_s, 1.0),
                             pd=spec.pd.replace(n_grid=min(spec.pd.n_grid, 9)),
                             loop_shaping=spec.loop_shaping.replace(weight_gains=w))
     summary: dict = {"speed_rpm": spec.speed_rpm, "depth_m": spec.depth, "feed_m_per_rev": spec.feed,
@@ -238,20 +238,22 @@ def run_boring_study(spec: BoringControlSpec, quick: bool = False) -> BoringStud
     designs, ctrls = {}, {}
     for name, fn in (("loop_shaping", lambda: design_loop_shaping(spec, ev)),
                      ("pd", lambda: design_pd(spec, ev)),
-                     ("fopd", lambda: design_fopd(spec, ctrls["pd"].kp, ev))):
+                     ("fopd", lambda: design_fopd(spec, ctrls["pd"].kp, ev, pd=ctrls["pd"]))):
         t1 = time.perf_counter()
         c, rec = fn()
         ctrls[name] = c
         designs[name] = {"controller": c.summary(), **{k: v for k, v in rec.items() if k != "map"}}
         timings[f"design_{name}"] = time.perf_counter() - t1
     summary["designs"] = designs
+    # False: the optimiser stopped at max_evaluations (the design is feasible, maybe not optimal)
+    summary["optimiser_converged"] = {k: bool(designs[k]["converged"]) for k in ("pd", "fopd")}
     # sensitivity (full runs): the same optimisation with the stability constraint only
     if not quick:
         t1 = time.perf_counter()
         loose = spec.replace(settle_fraction=0.999)
         ev2 = Evaluator(loose, ev.plant)
         pd2, r_pd2 = design_pd(loose, ev2)
-        fo2, r_fo2 = design_fopd(loose, pd2.kp, ev2)
+        fo2, r_fo2 = design_fopd(loose, pd2.kp, ev2, pd=pd2)
         ls_ok = [c for c in designs["loop_shaping"]["candidates"] if c.get("stable")
                  and not c.get("diverged", True) and c.get("depth_margin", 0) >= spec.depth_margin]
         ls2 = min(ls_ok, key=lambda c: c["peak_force_n"])
@@ -358,7 +360,8 @@ def run_boring_study(spec: BoringControlSpec, quick: bool = False) -> BoringStud
             entry["feed_x4"] = {"feed_m_per_rev": 4 * spec.rb.feed, **_fluctuation(r4, 0.75 * spec.duration_s)}
             if form == "thesis" and not quick:
                 # Figure 8.16: PD^lambda (the SB design's order) on the RB, least stabilising kd x 2
-                lam = ctrls["fopd"].lam
+                # (the SB optimum's order; lam_initial when that optimum is the PD, lam -> 1)
+                lam = ctrls["fopd"].lam if ctrls["fopd"].lam < 0.999 else spec.fopd.lam_initial
                 w0 = 2 * np.pi * ev.plant.frequency_hz
                 kd_eq = f * g["kd"] * w0 ** (1 - lam) / np.sin(lam * np.pi / 2)
                 cf = Controller("fopd", 0.0, kd_eq, lam, filter_hz=fz)
