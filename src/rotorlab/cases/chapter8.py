@@ -217,7 +217,8 @@ def rows_from_summary(s: dict) -> list[ValidationRow]:
     rb = s["rb_closed_loop"]
     th = rb["thesis"]
     if th.get("peak_force_n") is not None:
-        ours = (f"least stabilising kd {th['least_kd']['kd']:.3g} N s/m; with kd {th['controller']['kd']:.3g}: peak "
+        ours = (f"least stabilising kd {th['least_kd']['kd']:.3g} N s/m; with kd {th['controller']['kd']:.3g} "
+                f"(verified: spectral radius {th.get('spectral_radius', float('nan')):.3f}): peak "
                 f"{th['peak_force_n']:.0f} N, remaining force after {th['late_from_s']:.2f} s up to {th['late_peak_n']:.0f} N "
                 f"(RMS {th['late_rms_n']:.0f} N)")
     else:
@@ -244,7 +245,8 @@ def rows_from_summary(s: dict) -> list[ValidationRow]:
                          "remainder adds to it within 2 s"))
     co = rb["rotating"]
     if co.get("peak_force_n") is not None:
-        cons = f"stabilised with kd {co['controller']['kd']:.3g}: peak {co['peak_force_n']:.0f} N"
+        cons = (f"stabilised with kd {co['controller']['kd']:.3g} (spectral radius "
+                f"{co.get('spectral_radius', float('nan')):.3f}): peak {co['peak_force_n']:.0f} N")
     else:
         cons = (f"not stabilised by PD up to kd = {co['least_kd']['kd_max']:.3g} N s/m (spectral radius "
                 f"{co['least_kd']['spectral_radius_at_kd_max']:.2f}) -- {1e3 * s['rb_depth_m']:.2f} mm is "

@@ -347,8 +347,17 @@ def run_boring_study(spec: BoringControlSpec, quick: bool = False) -> BoringStud
                 m = response_metrics(r, spec.settle_time_s)
                 scan.append((m["peak_force_n"], f, c, r, m))
             _, f, c, r, m = min(scan, key=lambda z: z[0])
+            # the chosen gain is verified again on the periodic delay system (the bisection only
+            # bracketed the least gain; stability need not be monotone in kd)
+            rho_c = periodic_stability(proc, c, spec.rb.speed_rpm, spec.rb.depth)["spectral_radius"]
+            if not rho_c < 1.0:
+                raise UnstableError(message(f"The RB ({form} chip form) PD with kd = {c.kd:.4g} N s/m "
+                                            f"({f:g} x the least stabilising kd)",
+                                            "a stable closed loop (spectral radius of the monodromy < 1)",
+                                            f"spectral radius {rho_c:.4f}",
+                                            "report it with the config; try other rb.depth or rb.speed_rpm."))
             rb_sims[f"RB {form} form, PD"] = r
-            entry.update({"controller": c.summary(), "kd_over_least": f, **m,
+            entry.update({"controller": c.summary(), "kd_over_least": f, "spectral_radius": rho_c, **m,
                           **_fluctuation(r, 0.75 * spec.duration_s), "late_from_s": 0.75 * spec.duration_s,
                           "scan": [{"kd": z[2].kd, "peak_force_n": z[0]} for z in scan]})
             # Figure 8.17: the same controller at 4 x the feed (20 um/rev): the harmonic force
