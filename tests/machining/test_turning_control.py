@@ -97,7 +97,7 @@ def test_lpv_map_is_exactly_affine_and_weights_reproduce_plants(spec):
     lp = P.lpv_plant(spec)
     assert lp.residual < 1e-9 and lp.names == ("omega", "phi_t^2/omega")
     pt = P.frozen_point(spec, 6.3, 0.33)
-    direct = P.design_plant(spec, pt, tool=False, sensor=False)
+    direct = P.design_plant(spec, pt, tool=False, sensor=False, washout=True)
     p = lp.params(pt.omega, pt.phi_t, pt.phi_a)
     wts = lp.weights(p)
     assert wts.sum() == pytest.approx(1.0) and np.all(wts >= 0)
@@ -117,7 +117,7 @@ def test_lpv_certificate_and_interior_norms(spec, designs):
     assert lpv.info["controller_pole_max_hz"] <= spec.design.pole_bound_hz * (1 + 1e-6)
     for p, x in ((0.0, 0.3), (10.0, 0.3), (5.0, 0.2), (7.5, 0.41)):
         pt = P.frozen_point(spec, p, x)
-        G = P.design_plant(spec, pt, tool=False, sensor=False)
+        G = P.design_plant(spec, pt, tool=False, sensor=False, washout=True)
         wts = lp.weights(lp.params(pt.omega, pt.phi_t, pt.phi_a))
         cl = lti.closed_loop(G, lpv.lpv.controller(wts), 1, 1)
         assert lti.is_stable(cl)
@@ -147,6 +147,29 @@ def test_designs_raise_the_600rpm_critical_depth(spec, designs):
         assert d["depth_m"][0] > spec.design_depth
     ol = V.critical_depths(V.engine_model(spec, 0.0, 0.3, None), [600.0], spec.depth_max)["depth_m"][0]
     assert ol < spec.design_depth
+
+
+def test_controllers_leave_the_static_feed_force_deflection(spec, designs):
+    # Reference: the final-value theorem -- the static actuator force is K(0) times the static
+    # deflection x_a = phi_a phi_t Fx / omega^2 (first mode); the washout W(0) = WASHOUT_LEAK
+    # scales the design's DC gain, and velocity feedback is a differentiator (K(0) = 0).
+    # Claim checked: at pass 10, 0.3 m, the static force is below 1 % of the actuator's
+    # authority (before the washout the LPV controller held 22 N of 63 N), and the washout
+    # changes the controller at the shaft frequency by ~w_h / omega (1 %).
+    _, ctl = designs
+    fmax = spec.actuator.actuator().max_force
+    pt = P.frozen_point(spec, 10.0, 0.3)
+    x_st = P.static_deflection(spec, pt)
+    for nm, c in ctl.items():
+        K = c.at_si(10.0, 0.3)
+        f_static = abs(float(np.real(lti.freq_response(K, np.array([0.0])).ravel()[0]))) * x_st
+        assert f_static < 0.01 * fmax, nm
+        if c.washout is not None:
+            w = np.array([pt.omega])
+            raw = c.K if c.lpv is None else c.lpv.controller(c.weights(10.0, 0.3))
+            ratio = lti.freq_response(K, w).ravel()[0] / (P.LENGTH_SCALE * lti.freq_response(raw, w).ravel()[0])
+            assert abs(ratio - 1) < 0.02, nm          # |1 - W(i w)| ~ w_h / omega = 1 %
+    assert P.WASHOUT_LEAK <= 1e-3
 
 
 def test_simulated_static_deflection_matches_formula(spec):

@@ -153,8 +153,7 @@ def _rows(s: dict) -> list[ValidationRow]:
                                   txt + f". Limits: {act['current_limit_A']:g} A, {act['voltage_limit_V']:g} V, "
                                   f"{act['max_force_at_current_limit_N']:.1f} N", "qualitative", "qualitative",
                                   "Shared cutting simulator, coil with current amplifier, Tustin controller at "
-                                  "20 kHz, 0.2 um probe noise; the H-inf controllers have DC gain and also hold part "
-                                  "of the static feed-force deflection. "
+                                  "20 kHz, 0.2 um probe noise. " + _static_text(s) + " "
                                   + (f"Whole pass {s['pass_simulation']['pass']:g} with the LPV controller "
                                      f"({s['pass_simulation']['n_revs']} rev, tool moving, scheduled plant and "
                                      f"controller): {'diverged' if s['pass_simulation']['diverged'] else 'stable'}, "
@@ -186,6 +185,26 @@ def _rows(s: dict) -> list[ValidationRow]:
                               "pseudo-spectral lobes", f"max relative difference {tm:.1e}", "1 %",
                               "agrees" if tm <= 0.01 else "differs", "two engine methods on the delay system"))
     return rows
+
+
+def _static_text(s: dict) -> str:
+    """The controllers' DC behaviour: static actuator force K(0) x_static and probe means."""
+    st = s["case"].get("static")
+    if not st:
+        return ""
+    last = list(st)[-1]
+    row = st[last]
+    txt = (f"DC behaviour at {last}: static feed-force deflection {1e6 * row['static_deflection_m']:.1f} um; "
+           "static actuator force K(0) x_static " + ", ".join(
+               f"{k} {abs(v['static_force_n']):.2g} N" for k, v in row.items() if isinstance(v, dict))
+           + " (the H-inf and LPV controllers act through a "
+           f"{s['designs']['LPV'].get('washout_hz', 0):g} Hz washout, so they damp the chatter mode without "
+           "holding the static deflection)")
+    means = {k: v["probe_mean_m"] for k, v in s.get("simulation", {}).get("runs", {}).items()
+             if v.get("probe_mean_m") is not None and v.get("verdict") != "diverged"}
+    if means:
+        txt += "; simulated probe mean " + ", ".join(f"{k} {1e6 * m:.1f} um" for k, m in means.items())
+    return txt + "."
 
 
 def write_figures(study, report: Report, outdir: Path | None = None) -> None:

@@ -15,6 +15,11 @@ spindle speed (see the plant module), the other channels bound noise amplificati
   the (pass, location) polytope, with a closed-loop pole bound; the certificate (X, Y) is
   checked independently before the controller is returned.
 
+The H-infinity and LPV syntheses run on the design plant with the measurement washout
+``W(s) = s / (s + w_h)`` (``design.washout_hz``); the implemented controller is ``K(s) W(s)``
+(:meth:`TurningController.at`), which has no DC gain: the controllers damp the chatter mode
+without fighting the static feed-force deflection (velocity feedback has no DC gain anyway).
+
 Each design is verified before it is returned: the closed loop must be stable and the
 recomputed norm must not exceed the design level; otherwise :class:`UnstableError` /
 :class:`ConvergenceError` is raised (an unstable design is never returned).
@@ -36,6 +41,7 @@ from rotorlab.machining.turning_control.plant import (
     design_plant,
     frozen_point,
     to_si,
+    washout_filter,
 )
 from rotorlab.machining.turning_control.spec import TurningControlSpec
 
@@ -59,6 +65,9 @@ class TurningController:
         The polytope, for the scheduling weights.
     info : dict
         Design figures (gain, gamma, certificate check, controller poles...).
+    washout : control.StateSpace or None
+        Measurement washout ``W`` (um -> um) the controller was designed with; the implemented
+        controller is ``K W`` (None: ``K`` acts on the raw measurement).
     """
 
     name: str
@@ -66,6 +75,7 @@ class TurningController:
     lpv: object = None
     plant: LPVPlant | None = None
     info: dict = field(default_factory=dict)
+    washout: object = None
 
     @property
     def scheduled(self) -> bool:
@@ -75,11 +85,17 @@ class TurningController:
     def at(self, pass_number: float, location: float):
         """Controller at (pass, location) in design units (um -> N): fixed ``K``, or the
         interpolated LPV controller with weights from the cubic fits of eq 7.25-7.27
-        (eq 7.33-7.34)."""
+        (eq 7.33-7.34), in series with the measurement washout when there is one."""
         if self.lpv is None:
-            return self.K
-        p = self.plant.params_at(pass_number, location)
-        return self.lpv.controller(self.plant.weights(np.ravel(p)))
+            K = self.K
+        else:
+            p = self.plant.params_at(pass_number, location)
+            K = self.lpv.controller(self.plant.weights(np.ravel(p)))
+        if self.washout is None:
+            return K
+        import control
+
+        return control.series(self.washout, K)
 
     def at_si(self, pass_number: float, location: float):
         """:meth:`at` in SI units (m -> N), for the stability engine and the simulator."""
@@ -184,18 +200,20 @@ def nominal_hinf(spec: TurningControlSpec) -> TurningController:
     from rotorlab.control.hinf import hinf_syn
 
     pt = frozen_point(spec, spec.nominal_pass, spec.nominal_location)
-    P = design_plant(spec, pt, tool=False, sensor=not collocated(spec))      # the LPV's design plant
+    # the LPV's design plant, with the design noise after the washout (see design_plant)
+    P = design_plant(spec, pt, tool=False, sensor=not collocated(spec), washout=True, noise_after_washout=True)
     res = hinf_syn(P, 1, 1, gamma_factor=spec.design.hinf_factor, isolate=False)
     K = res.controller
-    chk = closed_loop_norms(spec, pt, K)            # on the plant with tool and sensor
+    ctl = TurningController("nominal Hinf", K=K, washout=washout_filter(spec))
+    chk = closed_loop_norms(spec, pt, ctl.at(spec.nominal_pass, spec.nominal_location))  # tool, sensor
     if not chk["stable"]:
         raise UnstableError(message("The nominal H-infinity loop", f"stable with peak <= gamma = {res.gamma:.4g}",
                                     chk, "check the plant weights."))
     poles = lti.poles(K)
-    return TurningController("nominal Hinf", K=K, info={"gamma": res.gamma, "gamma_opt": res.gamma_opt,
-                                                         "nominal": chk, "n_states": int(K.nstates),
-                                                         "controller_pole_max_hz": float(np.abs(poles).max() / (2 * np.pi))
-                                                         if poles.size else 0.0})
+    ctl.info = {"gamma": res.gamma, "gamma_opt": res.gamma_opt, "nominal": chk, "n_states": int(K.nstates),
+                "controller_pole_max_hz": float(np.abs(poles).max() / (2 * np.pi)) if poles.size else 0.0,
+                "washout_hz": spec.design.washout_hz}
+    return ctl
 
 
 def lpv_hinf(spec: TurningControlSpec, plant: LPVPlant) -> TurningController:
@@ -221,7 +239,7 @@ def lpv_hinf(spec: TurningControlSpec, plant: LPVPlant) -> TurningController:
         raise ConvergenceError(message("The LPV certificate (X, Y)", "valid on every vertex (independent check)",
                                        cert, "raise lpv_factor or relax the pole bound."))
     pt = frozen_point(spec, spec.nominal_pass, spec.nominal_location)
-    ctl = TurningController("LPV", lpv=res, plant=plant)
+    ctl = TurningController("LPV", lpv=res, plant=plant, washout=washout_filter(spec))
     chk = closed_loop_norms(spec, pt, ctl.at(spec.nominal_pass, spec.nominal_location))
     if not chk["stable"]:
         raise UnstableError(message("The LPV loop at the nominal point", "stable", chk, "check the design."))
@@ -229,7 +247,7 @@ def lpv_hinf(spec: TurningControlSpec, plant: LPVPlant) -> TurningController:
                 "scheduling": list(plant.names), "certificate": cert, "scaling": res.scaling,
                 "pole_bound_hz": spec.design.pole_bound_hz,
                 "controller_pole_max_hz": res.controller_poles_max() / (2 * np.pi),
-                "affine_residual": plant.residual, "nominal": chk,
+                "affine_residual": plant.residual, "nominal": chk, "washout_hz": spec.design.washout_hz,
                 "X_cond": float(np.linalg.cond(res.X)), "Y_cond": float(np.linalg.cond(res.Y))}
     return ctl
 

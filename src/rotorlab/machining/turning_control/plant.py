@@ -63,7 +63,8 @@ from rotorlab.machining.turning import turning_H
 from rotorlab.machining.turning_control.spec import TurningControlSpec
 
 __all__ = ["FrozenPoint", "frozen_point", "force_vectors", "design_plant", "pade_error",
-           "delay_model", "LPVPlant", "lpv_plant", "static_deflection", "to_si", "LENGTH_SCALE"]
+           "delay_model", "LPVPlant", "lpv_plant", "static_deflection", "to_si", "LENGTH_SCALE",
+           "washout_filter", "WASHOUT_LEAK"]
 
 
 @dataclass(frozen=True)
@@ -173,7 +174,8 @@ def _actuator_constants(spec: TurningControlSpec) -> tuple[float, float]:
 
 
 def design_plant(spec: TurningControlSpec, point: FrozenPoint, depth: float | None = None,
-                 tool: bool = True, sensor: bool = True):
+                 tool: bool = True, sensor: bool = True, washout: bool = False,
+                 noise_after_washout: bool = False):
     """Generalised plant ``[h(t-T), n, u] -> [h, rho u, y]`` at a frozen point.
 
     Parameters
@@ -194,6 +196,20 @@ def design_plant(spec: TurningControlSpec, point: FrozenPoint, depth: float | No
         sensor is collocated with the tool (``actuator_offset = 0``: the measurement matrix is
         then parameter independent); its 5 kHz pole would otherwise sit outside any useful
         closed-loop pole bound. Verification keeps it.
+    washout : bool
+        Append the measurement washout ``(s + r w_h) / (s + w_h)`` (``w_h = 2 pi
+        design.washout_hz``, ``r`` = :data:`WASHOUT_LEAK`, state ``y_w``, m): the measured
+        output becomes ``y - (1 - r) y_w`` with ``y_w' = w_h (y - y_w)``. The H-infinity and LPV syntheses use it (their controllers
+        then have no DC gain, see :func:`washout_filter`); the verification plant leaves it
+        out and puts the filter into the controller instead (same loop).
+    noise_after_washout : bool
+        With ``washout``: the design noise enters after the filter instead of passing through
+        it. The Riccati (central) H-infinity controller cancels the stable zero ``-r w_h`` of
+        the noise-to-measurement channel and so inverts the washout (measured: the same
+        1.0e5 N/m DC gain as without it); with the noise after the filter that zero is gone.
+        The nominal H-infinity design uses it; the LPV LMIs keep the physical order (noise
+        through the filter; they do not cancel the zero, and with the noise after the filter
+        the solver fails on this plant).
 
     Returns
     -------
@@ -251,7 +267,33 @@ def design_plant(spec: TurningControlSpec, point: FrozenPoint, depth: float | No
         C[2, 2] = LENGTH_SCALE * pa / pt
         keep = keep[:-1]
     A, B, C = A[np.ix_(keep, keep)], B[keep], C[:, keep]
+    if washout:
+        wh = 2 * np.pi * spec.design.washout_hz
+        n = A.shape[0]
+        # y_w in metres like the plant states (an um state would put 1e7 entries into A)
+        A = np.block([[A, np.zeros((n, 1))], [wh * C[2:3] / S, -wh * np.ones((1, 1))]])
+        B = np.vstack([B, (0.0 if noise_after_washout else wh / S) * D[2:3]])
+        C = np.hstack([C, np.array([[0.0], [0.0], [-(1.0 - WASHOUT_LEAK) * S]])])
     return control.ss(A, B, C, D)
+
+
+#: DC gain of the washout ``(s + r w_h) / (s + w_h)`` (-): a pure ``s / (s + w_h)`` puts an
+#: invariant zero of the measurement channel at s = 0, which the Riccati/LMI syntheses reject.
+WASHOUT_LEAK = 1e-3
+
+
+def washout_filter(spec: TurningControlSpec):
+    """The measurement washout ``W = (s + r w_h) / (s + w_h)`` (um -> um), ``r`` = :data:`WASHOUT_LEAK`.
+
+    A controller designed on ``design_plant(..., washout=True)`` is implemented as
+    ``K(s) W(s)`` on the raw measurement; ``W(0) = r = 1e-3``, so the implemented controller's
+    DC gain is 1e-3 of the design's (practically no static actuator force against the
+    feed-force deflection).
+    """
+    import control
+
+    wh = 2 * np.pi * spec.design.washout_hz
+    return control.ss([[-wh]], [[wh]], [[-(1.0 - WASHOUT_LEAK)]], [[1.0]])
 
 
 #: Port length unit of the design plant: 1e6 (micrometres).
@@ -500,7 +542,7 @@ def _lpv_cached(spec_json: str, margin: float) -> LPVPlant:
         keep.append(j)
     keep = np.asarray(keep, int)
     P = raw[:, keep]
-    plants = [design_plant(spec, q, tool=False, sensor=not collocated(spec)) for q in pts]
+    plants = [design_plant(spec, q, tool=False, sensor=not collocated(spec), washout=True) for q in pts]
     vecs = np.array([np.concatenate([np.asarray(g.A).ravel(), np.asarray(g.B).ravel()]) for g in plants])
     Phi = np.column_stack([np.ones(len(pts)), P])
     coef, *_ = np.linalg.lstsq(Phi, vecs, rcond=None)

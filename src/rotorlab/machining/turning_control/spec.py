@@ -119,6 +119,12 @@ class DesignSpec(Spec):
         of order n <= pade_max_order; above it the delay is a unit-norm uncertainty.
     pade_max_order : int
         Largest Pade order considered (state dimension 2 x order in the LMIs).
+    washout_hz : float
+        Corner of the first-order washout (high-pass) ``s / (s + w_h)`` on the measurement
+        of the H-infinity and LPV controllers (Hz): part of their design plant and of the
+        implemented (sampled) controller, so that they have no DC gain and leave the static
+        feed-force deflection to the shaft (like chapter 8's band-pass). 3 Hz: two decades
+        below the shaft mode (~300 Hz), where it costs < 0.6 deg of phase.
     """
 
     effort_weight: Annotated[float, Unit("m/N"), Pos] = 3e-6
@@ -134,6 +140,7 @@ class DesignSpec(Spec):
     verify_locations: Annotated[int, Field(ge=3, le=201)] = 9
     pade_tolerance: Annotated[float, Field(gt=0, lt=1)] = 0.1
     pade_max_order: Annotated[int, Field(ge=1, le=20)] = 8
+    washout_hz: Annotated[float, Unit("Hz"), Pos] = 3.0
 
 
 class TurningSimSpec(Spec):

@@ -140,6 +140,23 @@ def _verdict(r) -> str:
     return "growing" if _amplitude_ratio(r) > 1.5 else "stable"
 
 
+def _dc_gain(K) -> float:
+    """Static gain ``K(0)`` of a SISO state-space controller (N/m)."""
+    A, B, C, D = (np.atleast_2d(np.asarray(getattr(K, k), float)) for k in "ABCD")
+    if A.size == 0:
+        return float(D[0, 0])
+    return float(D[0, 0] - (C @ np.linalg.solve(A, B))[0, 0])
+
+
+def _probe_mean(r) -> float:
+    """Mean probe signal over the second half of a run (m): the static deflection held."""
+    y = np.asarray(r.data["y"].values, float).reshape(r.data.sizes["time_s"], -1)[:, 0] if "y" in r.data else None
+    if y is None:
+        return float("nan")
+    y = y[np.isfinite(y)]
+    return float(np.mean(y[y.size // 2:])) if y.size else float("nan")
+
+
 def _check_gap(spec: TurningControlSpec) -> dict:
     pts = [_plant.frozen_point(spec, p, x) for p in (0.0, spec.shaft.n_passes)
            for x in np.linspace(*spec.location_range, 9)]
@@ -239,6 +256,14 @@ def run_turning_study(spec: TurningControlSpec, quick: bool = False, simulate: b
             if d["depth_m"][0] <= spec.design_depth:
                 first[nm] = float(p)
                 break
+    # DC behaviour: static actuator force K(0) x_static against the feed-force deflection
+    static = {}
+    for p in (0.0, float(spec.shaft.n_passes)):
+        x_st = _plant.static_deflection(spec, _plant.frozen_point(spec, p, x0))
+        static[f"pass {p:g}"] = {"static_deflection_m": x_st, **{
+            nm: {"dc_gain_N_per_m": _dc_gain(c.at_si(p, x0)), "static_force_n": _dc_gain(c.at_si(p, x0)) * x_st}
+            for nm, c in ctl.items()}}
+    case["static"] = static
     summ["case"] = {"speed_rpm": spec.speed_rpm, "location_m": x0, "design_depth_m": spec.design_depth, **case,
                     "first_pass_losing_design_depth": first, "passes_scanned": scan.tolist()}
     tick("case", t)
@@ -269,7 +294,8 @@ def run_turning_study(spec: TurningControlSpec, quick: bool = False, simulate: b
                 key = f"{nm}, pass {p:g}"
                 runs[key] = r
                 sm = r.summary()
-                sims[key] = {"verdict": _verdict(r), "amplitude_ratio": _amplitude_ratio(r)}
+                sims[key] = {"verdict": _verdict(r), "amplitude_ratio": _amplitude_ratio(r),
+                             "probe_mean_m": _probe_mean(r)}
                 sims[key] |= {k: sm.get(k) for k in ("diverged", "diverged_time_s", "chatter", "chatter_frequency_hz",
                                                     "peak_force_n", "rms_force_n", "peak_current_a", "rms_current_a",
                                                     "peak_voltage_v", "saturation_fraction", "surface_error_std_m",
