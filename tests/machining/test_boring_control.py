@@ -230,3 +230,17 @@ def test_fopd_design_never_needs_more_peak_force_than_the_pd():
                                    + r_fo["fallback_evaluations"])
     assert r_fo["evaluations"] < ev.n_eval
     assert r_fo["converged"] is False     # 8 evaluations: Nelder-Mead stops at its limit, flagged
+
+
+@pytest.mark.parametrize("ecc, ok", [("0.3 mm", True), ("0.8 mm", False)])
+def test_eccentricity_is_checked_against_the_depth_of_cut(ecc, ok):
+    # Reference: geometry -- the tool stays in the cut while the eccentricity is at most the
+    # depth of cut (0.6 mm here), not BoringSpec's stand-alone reference depth (0.2 mm).
+    kw = {"process": {"eccentricity": {"eccentricity": ecc}}, "depth": "0.6 mm"}
+    if ok:
+        s = BoringControlSpec(**kw)
+        assert s.process.reference_depth == pytest.approx(6e-4, rel=1e-12)
+        assert s.process.eccentricity.eccentricity == pytest.approx(3e-4, rel=1e-12)
+    else:
+        with pytest.raises(ParameterError, match="eccentricity"):
+            BoringControlSpec(**kw)

@@ -147,7 +147,9 @@ class BoringControlSpec(Spec):
     Parameters
     ----------
     process : BoringSpec
-        Bar and cut (SB by default; ``rotating`` is set per case by the study).
+        Bar and cut (SB by default; ``rotating`` is set per case by the study). Its
+        ``reference_depth`` is always set to ``depth`` (m): the bore errors are referred to the
+        depth of cut, and the eccentricity must not exceed it.
     speed_rpm : float
         Spindle speed of the SB case (rpm).
     depth : float
@@ -213,6 +215,37 @@ class BoringControlSpec(Spec):
     rb: RBCaseSpec = RBCaseSpec()
     noise_std: Annotated[float, Unit("m"), Field(ge=0)] = 0.0
     seed: int = 0
+
+    @model_validator(mode="before")
+    @classmethod
+    def _reference_depth(cls, data):
+        """The bore errors' reference depth is the SB depth of cut: ``process.reference_depth = depth``.
+
+        So the process's check "eccentricity at most the depth of cut" uses the cutting depth
+        (not BoringSpec's stand-alone default 0.2 mm). Left alone when ``depth`` itself is invalid
+        (its own error is then the one reported).
+        """
+        import math
+
+        from rotorlab.core.units import to_unit
+
+        if not isinstance(data, dict):
+            return data
+        raw = data.get("depth", cls.model_fields["depth"].default)
+        try:
+            depth = float(to_unit(raw, "m", "depth"))
+        except (ParameterError, ValueError, TypeError):   # the field validator reports it
+            return data
+        if not (math.isfinite(depth) and depth > 0):
+            return data
+        proc = data.get("process")
+        if proc is None:
+            proc = {}
+        elif isinstance(proc, BoringSpec):
+            proc = proc.model_dump()
+        elif not isinstance(proc, dict):
+            return data
+        return {**data, "process": {**proc, "reference_depth": depth}}
 
     @model_validator(mode="after")
     def _checks(self):
