@@ -172,6 +172,25 @@ def test_controllers_leave_the_static_feed_force_deflection(spec, designs):
     assert P.WASHOUT_LEAK <= 1e-3
 
 
+def test_saved_certificate_rechecks_and_detects_corruption(spec, designs, tmp_path):
+    # Reference: the bounded-real-lemma check in numpy (PolytopicOFResult.check_certificate,
+    # Boyd et al. 1994) run on the arrays read back from the netCDF file; halving the level
+    # must fail it. The scaled X, Y map back to the unscaled ones (X = w0 T X_s T).
+    from rotorlab.machining.turning_control.certificate import LPVCertificate
+
+    _, ctl = designs
+    cert = LPVCertificate.from_controller(ctl["LPV"])
+    back = LPVCertificate.load(cert.save(tmp_path / "certificate.nc"))
+    assert back.check()["ok"]
+    back.data.attrs["gamma"] = 0.5 * back.data.attrs["gamma_opt"]
+    assert not back.check()["ok"]
+    sc = ctl["LPV"].lpv.scaling
+    d = np.asarray(sc["state_scale"])
+    X = sc["time_scale"] * d[:, None] * cert.data["X_scaled"].values * d[None, :]
+    assert np.allclose(X, ctl["LPV"].lpv.X, rtol=1e-10, atol=0)
+    assert cert.summary()["conditioning"]["X_cond_scaled"] < 1e6
+
+
 def test_simulated_static_deflection_matches_formula(spec):
     # Reference: static first-mode deflection x = phi_a phi_t Fx / omega^2 with Fx the static
     # feed force of eq 7.21 (the simulator integrates the full structure with the tool).

@@ -217,7 +217,13 @@ def write_figures(study, report: Report, outdir: Path | None = None) -> None:
     caps = {"verification": "Open-loop critical depth and productivity gain b_cl/b_ol at 600 rpm over tool "
                             "location x pass (exact lobes of the delay system, frozen grid).",
             "lobes": "Closed-loop lobes (exact) at the first and the last pass, tool at 0.3 m.",
-            "time_responses": "Time simulation at 250 um (probe signal and actuator force)."}
+            "time_responses": "Time simulation at 250 um (probe signal and actuator force); every run at its "
+                              "full length (a run the simulator stopped as diverged ends early).",
+            "certificate": "LPV certificate: eigenvalues of X and Y in the LMIs' scaled coordinates "
+                           "(saved in chapter7_certificate.nc with the vertex controllers).",
+            "pass_lpv": "Whole last pass with the LPV controller: tool moving along the shaft toward the "
+                        "chuck, scheduled plant and controller (shaft deflection, actuator force, current, "
+                        "voltage against time)."}
     for name, r in study.results.items():
         ax = r.plot()
         fig = np.atleast_1d(ax).ravel()[0].figure

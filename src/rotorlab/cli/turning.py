@@ -20,7 +20,9 @@ designs (each verified), dense-grid verification with productivity maps, closed-
 the delay system (exact, checked by spectral collocation), time simulations with the
 electromagnetic actuator in the loop.
 
-Writes summary.json, verification.nc, lobes.nc, time_responses.nc and report.html into --out.
+Writes summary.json, verification.nc, lobes.nc, time_responses.nc, pass_lpv.nc,
+certificate.nc (the LPV certificate X, Y and vertex controllers; re-check it with
+LPVCertificate.load(path).check()) and report.html into --out.
 
 Example: rotorlab turning src/rotorlab/data/turning_chapter7.toml --out results/turning --quick
 """

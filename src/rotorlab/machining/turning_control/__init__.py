@@ -13,6 +13,8 @@ verify    dense frozen-grid verification, closed-loop lobes of the delay system 
           D-subdivision and spectral collocation), productivity maps
 simulate  frozen-point runs and whole passes (tool moving, scheduled plant and LPV controller,
           stock) on the shared cutting simulator (rotorlab.machining.cutting_sim)
+certificate LPVCertificate: the LPV certificate (X, Y scaled and unscaled, vertex controllers
+          and plants) as a saved Result with an independent re-check (certificate.nc)
 study     run_turning_study: the whole chapter-7 workflow as one API function; actuator
           authority (eq 7.1-7.3) and inverse-force-model accuracy
 

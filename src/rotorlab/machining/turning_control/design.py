@@ -46,7 +46,7 @@ from rotorlab.machining.turning_control.plant import (
 from rotorlab.machining.turning_control.spec import TurningControlSpec
 
 __all__ = ["TurningController", "velocity_controller", "nominal_hinf", "lpv_hinf", "design_all",
-           "closed_loop_norms"]
+           "closed_loop_norms", "scaled_certificate", "certificate_conditioning"]
 
 
 @dataclass(eq=False)
@@ -248,8 +248,34 @@ def lpv_hinf(spec: TurningControlSpec, plant: LPVPlant) -> TurningController:
                 "pole_bound_hz": spec.design.pole_bound_hz,
                 "controller_pole_max_hz": res.controller_poles_max() / (2 * np.pi),
                 "affine_residual": plant.residual, "nominal": chk, "washout_hz": spec.design.washout_hz,
-                "X_cond": float(np.linalg.cond(res.X)), "Y_cond": float(np.linalg.cond(res.Y))}
+                **certificate_conditioning(res)}
     return ctl
+
+
+def scaled_certificate(res) -> tuple[np.ndarray, np.ndarray]:
+    """The certificate ``(X, Y)`` in the LMIs' own scaled coordinates and time.
+
+    The solver works with states ``x_s = T^-1 x`` (``T = diag(state_scale)``) and time in units
+    of ``1 / time_scale``; :class:`~rotorlab.control.lpv.PolytopicOFResult` returns ``X, Y`` in
+    plant units (``X = w0 T X_s T``, ``Y = T^-1 Y_s T^-1 / w0``), whose condition numbers
+    (1e12-1e13 here) only reflect the units (m against N).
+    """
+    d = np.asarray(res.scaling["state_scale"], float)
+    w0 = float(res.scaling["time_scale"])
+    Xs = (np.asarray(res.X) / d[:, None] / d[None, :]) / w0
+    Ys = w0 * np.asarray(res.Y) * d[:, None] * d[None, :]
+    return Xs, Ys
+
+
+def certificate_conditioning(res) -> dict:
+    """Condition numbers of the certificate in scaled coordinates (the solver's) and unscaled."""
+    Xs, Ys = scaled_certificate(res)
+    n = Xs.shape[0]
+    big = np.block([[Xs, np.eye(n)], [np.eye(n), Ys]])
+    return {"X_cond_scaled": float(np.linalg.cond(Xs)), "Y_cond_scaled": float(np.linalg.cond(Ys)),
+            "XY_block_min_eig_scaled": float(np.linalg.eigvalsh(big).min()),
+            "cond_I_minus_XY": float(res.scaling.get("cond_I_minus_XY", np.nan)),
+            "X_cond_unscaled": float(np.linalg.cond(res.X)), "Y_cond_unscaled": float(np.linalg.cond(res.Y))}
 
 
 def design_all(spec: TurningControlSpec, plant: LPVPlant) -> dict[str, TurningController]:

@@ -213,6 +213,10 @@ def run_turning_study(spec: TurningControlSpec, quick: bool = False, simulate: b
     t = time.perf_counter()
     ctl = _design.design_all(spec, lp)
     summ["designs"] = {k: v.info for k, v in ctl.items()}
+    from rotorlab.machining.turning_control.certificate import LPVCertificate
+
+    res["certificate"] = LPVCertificate.from_controller(ctl["LPV"])     # X, Y, vertex controllers
+    summ["certificate"] = res["certificate"].summary()
     tick("designs", t)
     # -- dense frozen-grid verification and productivity maps --------------------------------
     t = time.perf_counter()
@@ -302,13 +306,17 @@ def run_turning_study(spec: TurningControlSpec, quick: bool = False, simulate: b
                                                     "growth_per_rev")}
         summ["simulation"] = {"n_revs": n_revs, "steps_per_rev": spec.simulation.steps_per_rev,
                               "sample_rate_hz": spec.simulation.sample_rate_hz, "runs": sims}
-        nt = min(r.data.sizes["time_s"] for r in runs.values())
-        tt = next(iter(runs.values())).data["time_s"].values[:nt]
+        # every run at its full length on the longest run's time axis (shorter runs -- those
+        # the simulator stopped as diverged -- padded with NaN)
+        longest = max(runs.values(), key=lambda r: r.data.sizes["time_s"])
+        tt = longest.data["time_s"].values
+        nt = tt.size
 
         def col(r, name):
-            v = r.data[name].values if name in r.data else np.zeros(nt)
-            v = v.reshape(v.shape[0], -1)[:nt, 0] if v.ndim > 1 else v[:nt]
-            return np.pad(v, (0, nt - v.size))
+            n = r.data.sizes["time_s"]
+            v = np.asarray(r.data[name].values, float) if name in r.data else np.zeros(n)
+            v = v.reshape(v.shape[0], -1)[:, 0] if v.ndim > 1 else v
+            return np.pad(v[:nt], (0, nt - min(v.size, nt)), constant_values=np.nan)
 
         ds = xr.Dataset({"y_m": (("run", "time_s"), np.array([col(r, "y") for r in runs.values()])),
                          "f_act_n": (("run", "time_s"), np.array([col(r, "f_act_n") for r in runs.values()])),
