@@ -244,3 +244,18 @@ def test_eccentricity_is_checked_against_the_depth_of_cut(ecc, ok):
     else:
         with pytest.raises(ParameterError, match="eccentricity"):
             BoringControlSpec(**kw)
+
+
+def test_loop_shaping_failure_is_one_clear_line_with_the_reason():
+    # Regression (review of issue 15): with a 0.1 um actuator gap every stable candidate's
+    # simulation stops because the bar closes the gap; the error says so (not "no stabilising
+    # weight" plus a dump of all candidates) and names the fix.
+    from rotorlab.machining.boring_control.design import design_loop_shaping
+
+    spec = BoringControlSpec(actuator_gap=1e-7, loop_shaping={"weight_gains": [1.0, 1.5]})
+    with pytest.raises(UnstableError) as exc:
+        design_loop_shaping(spec)
+    msg = str(exc.value)
+    assert "\n" not in msg and len(msg) < 600
+    assert "2 candidates" in msg and "actuator gap closed 2" in msg
+    assert "Fix:" in msg and "actuator_gap" in msg

@@ -37,20 +37,73 @@ from rotorlab.machining.boring_control.plant import BarPlant, Controller, band_p
 from rotorlab.machining.boring_control.spec import BoringControlSpec
 from rotorlab.machining.boring_control.verify import SBStability
 
-__all__ = ["response_metrics", "Evaluator", "design_pd", "design_fopd", "design_loop_shaping",
+__all__ = ["response_metrics", "why_infeasible", "Evaluator", "design_pd", "design_fopd", "design_loop_shaping",
            "stability_map"]
 
 
 def response_metrics(res, settle_time_s: float) -> dict:
-    """Peak actuator force (N), force envelope after ``settle_time_s`` relative to the peak, RMS."""
+    """Peak actuator force (N), force envelope after ``settle_time_s`` relative to the peak, RMS;
+    ``diverged`` with the simulator's ``stop_reason`` and the current ``saturation_fraction``."""
     d = res.data
     t = d["time_s"].values
     u = np.abs(d["f_act_n"].values[:, 0])
     peak = float(u.max()) if u.size else 0.0
     late = u[t >= settle_time_s]
     env = float(late.max()) if late.size else 0.0
+    sm = res.summary()
     return {"peak_force_n": peak, "late_force_n": env, "settle_ratio": env / peak if peak > 0 else 0.0,
-            "diverged": bool(res.summary()["diverged"])}
+            "diverged": bool(sm["diverged"]), "stop_reason": str(sm.get("stop_reason", "")),
+            "diverged_time_s": sm.get("diverged_time_s"),
+            "saturation_fraction": float(sm.get("saturation_fraction") or 0.0)}
+
+
+def why_infeasible(records: list[dict], spec: BoringControlSpec,
+                   default_fix: str = "change loop_shaping.weight_gains or the Pade order, or reduce the "
+                                      "depth of cut.") -> tuple[str, str]:
+    """Compact count of why candidate records were infeasible, and the fix.
+
+    Returns
+    -------
+    (got, fix) : tuple of str
+        e.g. ``"6 candidates: 1 unstable or below the depth margin, 5 simulations stopped
+        (actuator gap closed 5, at t <= 0.0001 s)"`` and the matching remedy.
+    """
+    n_err = sum(1 for r in records if "error" in r)
+    n_unst = sum(1 for r in records if "error" not in r and (not r.get("stable")
+                                                            or r.get("depth_margin", 0.0) < spec.depth_margin))
+    sims = [r for r in records if "diverged" in r]
+    stopped = [r for r in sims if r["diverged"]]
+    reasons: dict[str, int] = {}
+    for r in stopped:
+        reasons[r.get("stop_reason") or "diverged"] = reasons.get(r.get("stop_reason") or "diverged", 0) + 1
+    n_slow = sum(1 for r in sims if not r["diverged"] and r["settle_ratio"] > spec.settle_fraction)
+    n_sat = sum(1 for r in sims if r.get("saturation_fraction", 0.0) > 0.0)
+    parts = [f"{len(records)} candidates"]
+    if n_err:
+        parts.append(f"{n_err} synthesis failed")
+    if n_unst:
+        parts.append(f"{n_unst} unstable or below the depth margin {spec.depth_margin:g}")
+    if stopped:
+        t_max = max((r.get("diverged_time_s") or 0.0) for r in stopped)
+        why = ", ".join(f"{k} {v}" for k, v in reasons.items())
+        parts.append(f"{len(stopped)} stable but the simulation stopped ({why}"
+                     + (f", by t = {t_max:.2g} s" if t_max > 0 else "") + ")")
+    if n_slow:
+        parts.append(f"{n_slow} not settling (force after {spec.settle_time_s:g} s above "
+                     f"{spec.settle_fraction:g} x the peak)")
+    if n_sat:
+        parts.append(f"{n_sat} with current saturation")
+    if reasons.get("actuator gap closed"):
+        fix = (f"the bar's motion at the actuator closes its air gap ({spec.gap:.3g} m): use a larger "
+               "actuator_gap (Table 8.1: 1 mm) or a lighter cut.")
+    elif stopped or n_sat:
+        fix = ("the actuator saturates or the response diverges: use a larger actuator (current / force "
+               "limit), a lighter cut, or other controller settings.")
+    elif n_slow:
+        fix = "relax settle_fraction / settle_time_s, or simulate longer (design_duration_s)."
+    else:
+        fix = default_fix
+    return "; ".join(parts), fix
 
 
 class Evaluator:
@@ -145,6 +198,7 @@ def _optimise(ev: Evaluator, make, x0, scale, what: str, fallback=(), starts=(),
         return c
 
     s = ev.spec
+    h0 = len(ev.history)
     cands = [np.asarray(x0, float)] + [np.asarray(x, float) for x in starts]
     if len(cands) > 1:
         costs = [f(x / scale) for x in cands]
@@ -164,10 +218,11 @@ def _optimise(ev: Evaluator, make, x0, scale, what: str, fallback=(), starts=(),
         n_fb += 1
     n_total = int(res.nfev) + n_start + n_fb
     if best["ctrl"] is None:
+        got, fix = why_infeasible(ev.history[h0:], s, "raise the gain bounds, relax settle_fraction "
+                                  "/ settle_time_s, or reduce the depth of cut.")
         raise UnstableError(message(f"The {what} design", "a stabilising controller meeting the depth "
                                     f"margin {s.depth_margin:g} and the settling bound", "no feasible point "
-                                    f"in {n_total} evaluations", "raise the gain bounds, relax settle_fraction "
-                                    "/ settle_time_s, or reduce the depth of cut."))
+                                    f"in {n_total} evaluations ({got})", fix))
     info = {"optimiser_evaluations": int(res.nfev), "start_evaluations": n_start, "fallback_evaluations": n_fb,
             "evaluations": n_total, "converged": bool(res.success), "optimiser_message": str(res.message),
             "start": [float(v) for v in x_start]}
@@ -324,9 +379,10 @@ def design_loop_shaping(spec: BoringControlSpec, ev: Evaluator | None = None) ->
         ok = [c for c in cands if c.get("stable") and c.get("depth_margin", 0) >= spec.depth_margin
               and not c.get("diverged", True)]
     if not ok:
-        raise UnstableError(message("The loop-shaping design", "a candidate weight that stabilises the exact "
-                                    "delay system", [{k: v for k, v in c.items() if k != "ctrl"} for c in cands],
-                                    "change loop_shaping.weight_gains or the Pade order."))
+        got, fix = why_infeasible(cands, spec)
+        raise UnstableError(message("The loop-shaping design", "a candidate weight whose controller is stable "
+                                    f"on the exact delay system (depth margin >= {spec.depth_margin:g}) with a "
+                                    "non-diverging, settling simulated response", "none: " + got, fix))
     best = min(ok, key=lambda c: c["peak_force_n"])
     ctrl = best["ctrl"]
     st = _final_check(ev, ctrl, "loop-shaping")
