@@ -181,8 +181,13 @@ def _rows(s: dict) -> list[ValidationRow]:
                               "qualitative", "differs", "the all-pass e^-iwT turns ~200 rad across the band; no "
                               "low-order rational model follows it"))
     tm = s["two_methods_max_rel_diff"]
-    rows.append(ValidationRow("Sec. 7.3.5", "closed-loop lobes: exact D-subdivision vs spectral collocation",
-                              "pseudo-spectral lobes", f"max relative difference {tm:.1e}", "1 %",
+    sub = s.get("two_methods_subset", {})
+    where = (f" over {sub['n_checks']} checks ({', '.join(sub['controllers'])} at "
+             + ", ".join(f"pass {p:g} / {x:.2f} m" for p, x in sub["points"])
+             + f", {sub['speed_rpm']:g} rpm); worst {sub['worst']['controller']} at pass {sub['worst']['pass']:g}, "
+             f"{sub['worst']['location_m']:.2f} m" if sub else "")
+    rows.append(ValidationRow("Sec. 7.3.5", "closed-loop critical depth: exact D-subdivision vs spectral collocation",
+                              "pseudo-spectral lobes", f"max relative difference {tm:.1e}{where}", "1 %",
                               "agrees" if tm <= 0.01 else "differs", "two engine methods on the delay system"))
     return rows
 

@@ -278,11 +278,25 @@ def run_turning_study(spec: TurningControlSpec, quick: bool = False, simulate: b
     lob = _verify.closed_loop_lobes(spec, ctl, pts, np.linspace(*spec.lobes_speed_range_rpm, n_sp))
     res["lobes"] = LobesMap(lob)
     summ["lobes"] = res["lobes"].summary()
-    two = _verify.lobes_two_methods(spec, {"LPV": ctl["LPV"]} if quick else ctl, [pts[-1]],
-                                    [spec.lobes_speed_range_rpm[1]] if quick else
-                                    [spec.lobes_speed_range_rpm[1], 0.5 * sum(spec.lobes_speed_range_rpm)])
+    # exact vs spectral at the case speed on a subset of (pass, location): passes {0, n/2, n} x
+    # (location_range ends, nominal) with every controller; quick: the last pass at the nominal
+    # location, open loop and LPV (a spectral run at 600 rpm takes ~12 s)
+    n_p = float(spec.shaft.n_passes)
+    if quick:
+        sub, sub_ctl = [(n_p, x0)], {"LPV": ctl["LPV"]}
+    else:
+        sub = [(p, x) for p in (0.0, round(n_p / 2), n_p) for x in (spec.location_range[0], x0, spec.location_range[1])]
+        sub_ctl = ctl
+    two = _verify.lobes_two_methods(spec, sub_ctl, sub, [spec.speed_rpm])
     summ["two_methods"] = two
-    summ["two_methods_max_rel_diff"] = float(max(r["max_rel_diff"] for v in two.values() for r in v))
+    worst = max(((nm, r) for nm, v in two.items() for r in v), key=lambda t: t[1]["max_rel_diff"])
+    summ["two_methods_max_rel_diff"] = float(worst[1]["max_rel_diff"])
+    summ["two_methods_subset"] = {"speed_rpm": spec.speed_rpm, "points": [list(q) for q in sub],
+                                  "controllers": ["open loop", *sub_ctl], "n_checks": len(sub) * (1 + len(sub_ctl)),
+                                  "worst": {"controller": worst[0], "pass": worst[1]["pass"],
+                                            "location_m": worst[1]["location_m"]},
+                                  "max_rel_diff_by_controller": {nm: float(max(r["max_rel_diff"] for r in v))
+                                                                 for nm, v in two.items()}}
     tick("lobes", t)
     # -- time simulations ------------------------------------------------------------------------
     if simulate:
