@@ -12,8 +12,13 @@ Engineering choices where the thesis is silent (see also :mod:`rotorlab.machinin
 * the tool enters the cut at full depth at t = 0 with the bar at rest (engagement transient);
 * the "settling bound" of the optimisation: after 0.25 s the control-force envelope stays
   below 10 % of its peak; the stability constraint: critical depth >= 1.05 x depth (exact);
+* PD^lambda: lam searched in [0.3, 1], which contains the PD (lam = 1); the PD is a start point
+  and the best feasible point is kept, so PD^lambda never needs more force than PD. With this
+  model the optimum is lam -> 1 (the PD): PD^lambda does not beat PD (damping per force
+  ``sin(lam pi/2)``). Optimiser evaluations are counted per design and non-convergence is flagged;
 * RB closed loop: PD with kp = 0; the least stabilising kd by bisection on the monodromy
-  multipliers, then the kd (1.2-8 x) with the smallest simulated peak force;
+  multipliers, then the kd (1.2-8 x) with the smallest simulated peak force, verified again
+  (its spectral radius is reported; refused if >= 1);
 * actuator "current" mode: nonlinear force law of Table 8.1 with the gap change at the
   actuator, control current saturated at the bias current (3 A).
 """
