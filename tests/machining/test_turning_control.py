@@ -87,7 +87,8 @@ def test_delay_model_needs_order_above_100_at_600rpm(spec):
     # Reference: the Pade [n/n] error reaches 0.1 near w T = 1.8 n (measured above for
     # n <= 32); the 250-420 Hz band at T = 0.1 s has w T up to 265 -> n ~ 140-150.
     dm = P.delay_model(spec)
-    assert dm["order"] == 0 and dm["error_bound"] == 1.0
+    assert dm["order"] is None and not dm["pade_used"] and dm["error_bound"] == 1.0
+    assert "unit-norm delay uncertainty" in dm["reason"]
     assert 120 <= dm["order_needed"] <= 170
     assert dm["thesis_order_error"] > 1.9
 
@@ -97,7 +98,8 @@ def test_lpv_map_is_exactly_affine_and_weights_reproduce_plants(spec):
     lp = P.lpv_plant(spec)
     assert lp.residual < 1e-9 and lp.names == ("omega", "phi_t^2/omega")
     pt = P.frozen_point(spec, 6.3, 0.33)
-    direct = P.design_plant(spec, pt, tool=False, sensor=False, washout=True)
+    direct = P.design_plant(spec, pt, tool=False, sensor=False, washout=True,
+                            noise_through_washout=P.LPV_NOISE_THROUGH)
     p = lp.params(pt.omega, pt.phi_t, pt.phi_a)
     wts = lp.weights(p)
     assert wts.sum() == pytest.approx(1.0) and np.all(wts >= 0)
@@ -117,7 +119,8 @@ def test_lpv_certificate_and_interior_norms(spec, designs):
     assert lpv.info["controller_pole_max_hz"] <= spec.design.pole_bound_hz * (1 + 1e-6)
     for p, x in ((0.0, 0.3), (10.0, 0.3), (5.0, 0.2), (7.5, 0.41)):
         pt = P.frozen_point(spec, p, x)
-        G = P.design_plant(spec, pt, tool=False, sensor=False, washout=True)
+        G = P.design_plant(spec, pt, tool=False, sensor=False, washout=True,
+                           noise_through_washout=P.LPV_NOISE_THROUGH)
         wts = lp.weights(lp.params(pt.omega, pt.phi_t, pt.phi_a))
         cl = lti.closed_loop(G, lpv.lpv.controller(wts), 1, 1)
         assert lti.is_stable(cl)
@@ -242,8 +245,10 @@ def test_gap_at_or_below_static_deflection():
 def test_infeasible_lmi_is_a_clear_error():
     # a closed-loop pole disk inside the current loop's fixed 2 kHz pole cannot be met
     s = small_spec(design={"fit_passes": 3, "fit_locations": 5, "pole_bound_hz": 300.0})
-    with pytest.raises(ConvergenceError, match="LPV"):
+    with pytest.raises(ConvergenceError, match="LPV") as e:
         D.lpv_hinf(s, P.lpv_plant(s))
+    msg = str(e.value)                       # one what / expected / got / fix sentence
+    assert msg.count("Fix:") == 1 and msg.count(" Got ") == 1 and ".." not in msg, msg
 
 
 def test_pass_simulation_cuts_only_where_there_is_stock():

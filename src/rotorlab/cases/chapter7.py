@@ -62,13 +62,18 @@ def _rows(s: dict) -> list[ValidationRow]:
     p0, p10 = c["pass 0"], c["pass 10"]
     last = [k for k in c if k.startswith("pass ")][-1]
     ol0, ol10 = 1e6 * p0["open loop"]["critical_depth_m"], 1e6 * c[last]["open loop"]["critical_depth_m"]
+    # the thesis does not state the pass of its 72 um; the text right after it describes the
+    # first pass (35/30/25/20/15 mm): a match at pass 10 only is not an agreement
+    both = abs(ol0 / th72 - 1) <= 0.3 and abs(ol10 / th72 - 1) <= 0.3
     rows.append(ValidationRow("Sec. 7.5", "open-loop critical depth at 600 rpm, tool 0.2 m from the right end (um)",
-                              f"{th72:g}", f"{ol10:.0f} at the 10th pass (shaft 30/25/20/15/15 mm); {ol0:.0f} at "
-                              "the first pass (35/30/25/20/15 mm)", "30 %",
-                              "agrees" if abs(ol10 / th72 - 1) <= 0.3 else "differs",
+                              f"{th72:g} (pass not stated)", f"{ol0:.0f} at the first pass (35/30/25/20/15 mm); "
+                              f"{ol10:.0f} at the 10th pass (30/25/20/15/15 mm)", "30 % at the pass the thesis means",
+                              "agrees" if both else "differs",
                               "Exact D-subdivision of eq 7.23 (one shaft mode; 3 modes change it < 1 %). The thesis "
-                              "does not say at which pass its 72 um holds; ours matches at the 10th. Assumed: shaft "
-                              "damping 0.02, Kn 1544e6, chuck clamped / tailstock pinned. Pass 0 / pass 10 with "
+                              "does not state the pass of its 72 um; the text right after it describes the first pass, "
+                              f"where ours is {ol0 / th72:.1f}x the thesis's; ours is within 30 % only at the 10th pass "
+                              f"({ol10 / th72:.2f}x). Assumed: shaft damping 0.02, Kn 1544e6, chuck clamped / "
+                              "tailstock pinned. Pass 0 / pass 10 with "
                               + "; ".join(f"{k}: {_um(a)} / {_um(b)} um" for k, (a, b) in s.get("sensitivity", {}).items()
                                           if "Hinf" not in k)
                               + "."))
@@ -245,26 +250,33 @@ def _bode(study, report, outdir):
     from rotorlab.control import lti
     from rotorlab.machining.turning_control.plant import design_plant, frozen_point
 
-    f = np.geomspace(50, 5000, 600)
+    f = np.geomspace(0.5, 5000, 800)             # down to 0.5 Hz: the 3 Hz washout (no DC gain)
     fig, ax = plt.subplots(1, 2, figsize=(10, 3.6))
     s = study.spec
     if s is None:
         plt.close(fig)
         return
-    for p in (0.0, float(s.shaft.n_passes)):
+    colors = {nm: f"C{i}" for i, nm in enumerate(study.controllers)}
+    # pass 0 solid and thick, last pass dashed on top: the fixed controllers' curves coincide
+    for p, ls, lw in ((0.0, "-", 1.8), (float(s.shaft.n_passes), "--", 0.9)):
         G = design_plant(s, frozen_point(s, p, s.nominal_location))
         g = control.ss(G.A, G.B[:, 2:], G.C[2:], G.D[2:, 2:])
-        ax[0].loglog(f, np.abs(lti.freq_response(g, 2 * np.pi * f)).ravel(), lw=0.8, label=f"plant u->y, pass {p:g}")
+        ax[0].loglog(f, np.abs(lti.freq_response(g, 2 * np.pi * f)).ravel(), color="k", ls=ls, lw=lw,
+                     label=f"plant u->y, pass {p:g}")
         for nm, c in study.controllers.items():
             K = c.at(p, s.nominal_location)
-            ax[1].loglog(f, np.abs(lti.freq_response(K, 2 * np.pi * f)).ravel(), lw=0.8, label=f"{nm}, pass {p:g}")
+            fixed = "" if c.scheduled else " (fixed)"
+            ax[1].loglog(f, np.abs(lti.freq_response(K, 2 * np.pi * f)).ravel(), color=colors[nm], ls=ls, lw=lw,
+                         label=f"{nm}{fixed}, pass {p:g}")
     ax[0].set_ylabel("|y/u| (um/N)")
     ax[1].set_ylabel("|K| (N/um)")
     for a in ax:
         a.set_xlabel("frequency (Hz)")
         a.legend(fontsize=6)
     fig.tight_layout()
-    report.figure(fig, "Bode magnitudes: plant at the first/last pass and the controllers (Figure 7.9).",
+    report.figure(fig, "Bode magnitudes (Figure 7.9): plant u->y and the implemented controllers (with the "
+                  "washout) at the first pass (solid) and the last pass (dashed), tool at the nominal location; the "
+                  "fixed controllers' two curves coincide.",
                   save_to=None if outdir is None else Path(outdir) / "chapter7_bode.png")
     plt.close(fig)
 

@@ -201,7 +201,7 @@ def nominal_hinf(spec: TurningControlSpec) -> TurningController:
 
     pt = frozen_point(spec, spec.nominal_pass, spec.nominal_location)
     # the LPV's design plant, with the design noise after the washout (see design_plant)
-    P = design_plant(spec, pt, tool=False, sensor=not collocated(spec), washout=True, noise_after_washout=True)
+    P = design_plant(spec, pt, tool=False, sensor=not collocated(spec), washout=True, noise_through_washout=0.0)
     res = hinf_syn(P, 1, 1, gamma_factor=spec.design.hinf_factor, isolate=False)
     K = res.controller
     ctl = TurningController("nominal Hinf", K=K, washout=washout_filter(spec))
@@ -214,6 +214,16 @@ def nominal_hinf(spec: TurningControlSpec) -> TurningController:
                 "controller_pole_max_hz": float(np.abs(poles).max() / (2 * np.pi)) if poles.size else 0.0,
                 "washout_hz": spec.design.washout_hz}
     return ctl
+
+
+def _inner_got(text: str) -> str:
+    """The "Got ..." part of a standard error message (what / expected / got / fix), without its
+    trailing full stop, so that an outer message does not nest a second "Fix:"."""
+    import re
+
+    m = re.search(r"\. Got (.*?)\. Fix: ", text, flags=re.S)
+    got = (m.group(1) if m else text).strip().rstrip(".")
+    return re.sub(r"\.? ?Try another solver.*?information\.?", "", got)     # cvxpy's generic advice
 
 
 def lpv_hinf(spec: TurningControlSpec, plant: LPVPlant) -> TurningController:
@@ -231,9 +241,10 @@ def lpv_hinf(spec: TurningControlSpec, plant: LPVPlant) -> TurningController:
                                         pole_bound=2 * np.pi * spec.design.pole_bound_hz)
     except ConvergenceError as exc:
         raise ConvergenceError(message("The polytopic LPV H-infinity LMIs for the turning plant",
-                                       f"feasible on the (pass, location) box {plant.names}",
-                                       str(exc), "lower design_depth, raise pole_bound_hz, or shrink "
-                                       "location_range.")) from None
+                                       f"feasible on the (pass, location) box of {', '.join(plant.names)} "
+                                       f"with all closed-loop poles within {spec.design.pole_bound_hz:g} Hz",
+                                       _inner_got(str(exc)), "lower design_depth, raise design.pole_bound_hz, "
+                                       "or shrink location_range.")) from None
     cert = res.check_certificate()
     if not cert["ok"]:
         raise ConvergenceError(message("The LPV certificate (X, Y)", "valid on every vertex (independent check)",

@@ -64,7 +64,7 @@ from rotorlab.machining.turning_control.spec import TurningControlSpec
 
 __all__ = ["FrozenPoint", "frozen_point", "force_vectors", "design_plant", "pade_error",
            "delay_model", "LPVPlant", "lpv_plant", "static_deflection", "to_si", "LENGTH_SCALE",
-           "washout_filter", "WASHOUT_LEAK"]
+           "washout_filter", "WASHOUT_LEAK", "LPV_NOISE_THROUGH"]
 
 
 @dataclass(frozen=True)
@@ -175,7 +175,7 @@ def _actuator_constants(spec: TurningControlSpec) -> tuple[float, float]:
 
 def design_plant(spec: TurningControlSpec, point: FrozenPoint, depth: float | None = None,
                  tool: bool = True, sensor: bool = True, washout: bool = False,
-                 noise_after_washout: bool = False):
+                 noise_through_washout: float = 1.0):
     """Generalised plant ``[h(t-T), n, u] -> [h, rho u, y]`` at a frozen point.
 
     Parameters
@@ -202,14 +202,16 @@ def design_plant(spec: TurningControlSpec, point: FrozenPoint, depth: float | No
         output becomes ``y - (1 - r) y_w`` with ``y_w' = w_h (y - y_w)``. The H-infinity and LPV syntheses use it (their controllers
         then have no DC gain, see :func:`washout_filter`); the verification plant leaves it
         out and puts the filter into the controller instead (same loop).
-    noise_after_washout : bool
-        With ``washout``: the design noise enters after the filter instead of passing through
-        it. The Riccati (central) H-infinity controller cancels the stable zero ``-r w_h`` of
-        the noise-to-measurement channel and so inverts the washout (measured: the same
-        1.0e5 N/m DC gain as without it); with the noise after the filter that zero is gone.
-        The nominal H-infinity design uses it; the LPV LMIs keep the physical order (noise
-        through the filter; they do not cancel the zero, and with the noise after the filter
-        the solver fails on this plant).
+    noise_through_washout : float
+        With ``washout``: the fraction of the design noise that passes through the filter
+        (the rest enters after it) (-). With all of it through (1, the physical order), the
+        noise-to-control channel does not see the controller's gain below the washout corner
+        and the syntheses cancel the washout's zero ``-r w_h``: the Riccati (central)
+        controller inverts it completely (the same 1.0e5 N/m DC gain as without a washout),
+        the LPV one keeps ~0.8 N/um down to 0.5 Hz. The noise weight then penalises the
+        controller's low-frequency gain. The nominal design uses 0 (noise after the filter);
+        the LPV one :data:`LPV_NOISE_THROUGH` = 0.1 (with 0 the LMI solver fails on this
+        plant; 0.1 gives 0.16 N/um at 0.5 Hz and the same gamma).
 
     Returns
     -------
@@ -272,10 +274,13 @@ def design_plant(spec: TurningControlSpec, point: FrozenPoint, depth: float | No
         n = A.shape[0]
         # y_w in metres like the plant states (an um state would put 1e7 entries into A)
         A = np.block([[A, np.zeros((n, 1))], [wh * C[2:3] / S, -wh * np.ones((1, 1))]])
-        B = np.vstack([B, (0.0 if noise_after_washout else wh / S) * D[2:3]])
+        B = np.vstack([B, (float(noise_through_washout) * wh / S) * D[2:3]])
         C = np.hstack([C, np.array([[0.0], [0.0], [-(1.0 - WASHOUT_LEAK) * S]])])
     return control.ss(A, B, C, D)
 
+
+#: Fraction of the design noise through the washout in the LPV design plant (see design_plant).
+LPV_NOISE_THROUGH = 0.1
 
 #: DC gain of the washout ``(s + r w_h) / (s + w_h)`` (-): a pure ``s / (s + w_h)`` puts an
 #: invariant zero of the measurement channel at s = 0, which the Riccati/LMI syntheses reject.
@@ -368,7 +373,8 @@ def delay_model(spec: TurningControlSpec, band_hz=None) -> dict:
     Returns
     -------
     dict
-        ``order`` (0: unit-norm uncertainty), ``error_bound`` (max |e^{-iwT} - R_n| over the
+        ``order`` (None: no Pade model used, the delay is a unit-norm uncertainty),
+        ``pade_used`` (bool), ``reason`` (text), ``error_bound`` (max |e^{-iwT} - R_n| over the
         band), ``band_hz``, ``errors_by_order`` {n: error}, ``order_needed`` (smallest order
         meeting ``pade_tolerance``, by doubling up to 256), ``thesis_order_error`` (n = 2).
     """
@@ -389,8 +395,14 @@ def delay_model(spec: TurningControlSpec, band_hz=None) -> dict:
             while lo < nn and pade_error(T, lo, band_hz) > tol:
                 lo += max(1, (nn - lo) // 8)
             need = lo
-    order = ok[0] if ok else 0
-    return {"order": order, "error_bound": errs[order] if order else 1.0, "band_hz": list(band_hz),
+    order = ok[0] if ok else None
+    reason = (f"Pade order {order}: max error {errs[order]:.3g} <= tolerance {tol:g} over the band" if ok else
+              f"unit-norm delay uncertainty: no Pade order <= pade_max_order = {spec.design.pade_max_order} "
+              f"meets the tolerance {tol:g} over {band_hz[0]:.0f}-{band_hz[1]:.0f} Hz (order "
+              f"{spec.design.pade_max_order}: {errs[spec.design.pade_max_order]:.2f}; needed: {need}); the designs "
+              "require ||T_hh|| < 1 instead (stability for every delay)")
+    return {"order": order, "pade_used": bool(ok), "reason": reason,
+            "error_bound": errs[order] if ok else 1.0, "band_hz": list(band_hz),
             "errors_by_order": errs, "order_needed": ok[0] if ok else need,
             "thesis_order_error": pade_error(T, 2, band_hz), "tolerance": tol}
 
@@ -542,7 +554,8 @@ def _lpv_cached(spec_json: str, margin: float) -> LPVPlant:
         keep.append(j)
     keep = np.asarray(keep, int)
     P = raw[:, keep]
-    plants = [design_plant(spec, q, tool=False, sensor=not collocated(spec), washout=True) for q in pts]
+    plants = [design_plant(spec, q, tool=False, sensor=not collocated(spec), washout=True,
+                           noise_through_washout=LPV_NOISE_THROUGH) for q in pts]
     vecs = np.array([np.concatenate([np.asarray(g.A).ravel(), np.asarray(g.B).ravel()]) for g in plants])
     Phi = np.column_stack([np.ones(len(pts)), P])
     coef, *_ = np.linalg.lstsq(Phi, vecs, rcond=None)
