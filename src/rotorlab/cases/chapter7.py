@@ -17,7 +17,12 @@ Engineering choices where the thesis is silent (see the module docstrings of
   ||T_hh|| < 1 instead, which is stability for every delay (small gain, exact for this SISO
   regenerative loop); lobes are computed on the delay system itself;
 * the LPV polytope is in (omega, phi^2/omega) on the normalised coordinates (xi, xi'/omega),
-  tool locations 0.1-0.45 m, passes 0-10.
+  tool locations 0.1-0.45 m, passes 0-10;
+* the H-infinity and LPV controllers act through a 3 Hz washout on the measurement (in the
+  design plant and in the implemented controller), so they damp the chatter mode without
+  holding the static feed-force deflection (the design noise enters after the washout for
+  the nominal design, 10 % through it for the LPV one, so that the noise weight also limits
+  the controllers' low-frequency gain).
 """
 
 from __future__ import annotations

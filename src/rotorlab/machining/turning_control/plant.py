@@ -19,6 +19,8 @@ Design plant (physical coordinates, states ``[z, z', xi, eta, f_a, y_f]``)
     the cutting force at the design depth ``b`` is in ``A`` (eq 7.23's ``A``); the delayed part
     is the exogenous input ``w1 = h(t - T)`` and the chip thickness the output ``z1 = h(t)``.
     The y mode is dropped (it is driven by Fy but neither changes the chip nor is sensed).
+    For the H-infinity/LPV syntheses a measurement washout state ``y_w`` is appended
+    (:func:`washout_filter`): the controllers then have (almost) no DC gain.
 
 Delay model (eq 7.28)
     Regeneration closes ``h(t - T) = e^{-sT} h``: with ``T_hh`` the closed-loop map
