@@ -158,3 +158,28 @@ def test_unreachable_scheduler_is_a_clear_error(tmp_path, monkeypatch):
     with pytest.raises(ParameterError, match="dask scheduler address"):
         run_sweep("demo.sleep", Grid({"demo.x": [1.0]}), tmp_path / "s",
                   scheduler=f"tcp://127.0.0.1:{_free_port()}", progress=False)
+    assert not (tmp_path / "s").exists()  # nothing written (issue 16: a store was left behind)
+
+
+def test_a_port_where_another_program_answers_fails_within_the_deadline(tmp_path, monkeypatch):
+    """Regression (issue 16 review): a scheduler address where an HTTP server listens hung
+    for more than 10 minutes; now one error within CONNECT_TIMEOUT_S + 5 s, nothing written."""
+    import http.server
+    import threading
+
+    from rotorlab.core.errors import ParameterError
+    from rotorlab.sweep import engine
+
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), http.server.BaseHTTPRequestHandler)
+    server.daemon_threads = True  # a handler blocked on the dask client must not block shutdown
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    monkeypatch.setattr(engine, "CONNECT_TIMEOUT_S", 2.0)
+    t0 = time.perf_counter()
+    try:
+        with pytest.raises(ParameterError, match="dask scheduler address"):
+            run_sweep("demo.sleep", Grid({"demo.x": [1.0]}), tmp_path / "s",
+                      scheduler=f"tcp://127.0.0.1:{server.server_address[1]}", progress=False)
+    finally:
+        server.shutdown()
+    assert time.perf_counter() - t0 < 2.0 + 5.0 + 3.0
+    assert not (tmp_path / "s").exists()

@@ -69,9 +69,62 @@ TARGET_BATCH_S = {"serial": 0.25, "processes": 0.25, "dask": 0.5}
 FLUSH_FACTOR = 10.0
 MAX_FLUSH_S = 2.0
 #: Time allowed to connect to a dask scheduler (s).
-CONNECT_TIMEOUT_S = 20.0
+CONNECT_TIMEOUT_S = 10.0
 #: Address forms accepted for a dask scheduler: ``[protocol://]host:port``.
 _SCHEDULER_RE = re.compile(r"^(?:(tcp|tls|ws|wss|ucx)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})/?$")
+
+
+def _unreachable(address: str, got: str) -> ParameterError:
+    return ParameterError(message(
+        "The dask scheduler address", "a running `dask scheduler`", f"{address}: {got}",
+        "start `dask scheduler` (it prints its address) and `dask worker ADDRESS`, or unset "
+        "DASK_SCHEDULER_ADDRESS / --scheduler to use local processes."))
+
+
+def connect_scheduler(address: str, timeout: float | None = None):
+    """A ``distributed.Client`` on ``address``, or one clear error within ``timeout`` seconds.
+
+    A refused or unreachable port fails at once (a plain TCP connection first); the dask
+    handshake then runs in a daemon thread with a hard deadline, because ``Client(timeout=)``
+    does not bound it: a port where something else answers (an HTTP server) hung for more
+    than 10 minutes (issue 16 review).
+
+    Raises
+    ------
+    ParameterError
+        Nothing listens there, the handshake failed, or no answer within ``timeout``.
+    """
+    import socket
+    import threading
+
+    from distributed import Client
+
+    timeout = CONNECT_TIMEOUT_S if timeout is None else float(timeout)
+    m = _SCHEDULER_RE.match(address)
+    if m is not None and m.group(1) in (None, "tcp"):
+        try:
+            socket.create_connection((m.group(2).strip("[]"), int(m.group(3))),
+                                     timeout=min(5.0, timeout)).close()
+        except OSError as exc:
+            raise _unreachable(address, f"nothing answers ({exc})") from None
+    box: dict[str, Any] = {}
+
+    def attempt():
+        try:
+            box["client"] = Client(address, timeout=timeout, set_as_default=False)
+        except BaseException as exc:  # reported below, in the caller's thread
+            box["error"] = exc
+
+    thread = threading.Thread(target=attempt, name="rotorlab-dask-connect", daemon=True)
+    thread.start()
+    thread.join(timeout + 5.0)
+    if thread.is_alive():
+        raise _unreachable(address, f"no dask scheduler answered within {timeout + 5.0:g} s "
+                           "(is another program listening on that port?)")
+    if "error" in box:
+        exc = box["error"]
+        raise _unreachable(address, f"{type(exc).__name__}: {str(exc)[:200]}") from None
+    return box["client"]
 
 
 def check_scheduler_address(address: str) -> str:
@@ -281,14 +334,7 @@ class _Backend:
         if isinstance(scheduler, Client):
             self.client = scheduler
         else:
-            scheduler = check_scheduler_address(scheduler)
-            try:
-                self.client = Client(str(scheduler), timeout=CONNECT_TIMEOUT_S, set_as_default=False)
-            except OSError as exc:  # includes TimeoutError, connection refused
-                raise ParameterError(message(
-                    "The dask scheduler address", "reachable", f"{scheduler} ({exc})",
-                    "start `dask scheduler` and `dask worker ADDRESS`, or unset "
-                    "DASK_SCHEDULER_ADDRESS / --scheduler to use local processes.")) from None
+            self.client = connect_scheduler(check_scheduler_address(scheduler))
             self._own_client = True
         self.address = self.client.scheduler.address
         try:
@@ -322,6 +368,9 @@ class _Backend:
                 p.join(timeout=5)
 
     def close(self, kill: bool = False) -> None:
+        if getattr(self, "_closed", False):
+            return
+        self._closed = True
         if self.kind == "processes":
             if kill:
                 self._kill_pool()
@@ -538,6 +587,20 @@ def run_sweep(func: Callable | str, grid: Grid, store_dir: str | Path, *,
         check_paths(base, grid.names)
     if validate:
         validate_grid(func, grid, base)
+    # a dask cluster is connected before the store is created: a bad scheduler is one error
+    # and leaves nothing behind (local pools start lazily and cannot fail that way)
+    address = scheduler if scheduler is not None else os.environ.get("DASK_SCHEDULER_ADDRESS")
+    early = _Backend(workers, scheduler, mp_context) if address and address != "local" else None
+    try:
+        return _run_with_store(fn, identity, grid, store_dir, base, func, batch_size, workers,
+                               scheduler, mp_context, progress, resume, force, retry_failed, early)
+    finally:
+        if early is not None:
+            early.close()
+
+
+def _run_with_store(fn, identity, grid, store_dir, base, func, batch_size, workers, scheduler,
+                    mp_context, progress, resume, force, retry_failed, early) -> SweepResult:
     t_start = time.perf_counter()
     with store_lock(store_dir):
         store = SweepStore.open(store_dir, grid=grid, function=identity, base=base,
@@ -553,7 +616,7 @@ def run_sweep(func: Callable | str, grid: Grid, store_dir: str | Path, *,
         bar = None
         try:
             if todo:
-                backend = _Backend(workers, scheduler, mp_context)
+                backend = early if early is not None else _Backend(workers, scheduler, mp_context)
                 from tqdm.auto import tqdm
 
                 bar = tqdm(total=len(grid), initial=n_before, desc="sweep", unit="pt",
