@@ -127,3 +127,21 @@ def test_parse_speeds_matches_linspace():
     from rotorlab.cli.modal import parse_speeds
 
     assert np.allclose(parse_speeds("0:60:31"), np.linspace(0, 60, 31))
+
+
+def test_an_unknown_table_is_an_error_naming_the_right_one(tmp_path):
+    """Regression (issue 16 review): a misspelt extra table ([modl]) was silently ignored."""
+    from importlib.resources import files
+
+    from typer.testing import CliRunner
+
+    from rotorlab.cli.main import app
+
+    text = files("rotorlab.data").joinpath("chapter3_rotor.toml").read_text()
+    for extra, needle in (("\n[modl]\nn_modes = 2\n", "rename [modl] to [modal]"),
+                          ("\n[output]\nx = 1\n", "remove [output]")):
+        cfg = tmp_path / "c.toml"
+        cfg.write_text(text + extra)
+        r = CliRunner().invoke(app, ["modal", str(cfg), "--out", str(tmp_path / "o")])
+        assert r.exit_code == 2 and needle in r.output, r.output
+        assert not (tmp_path / "o").exists()

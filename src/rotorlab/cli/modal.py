@@ -151,6 +151,16 @@ def run_modal_study(config: Path, out: Path, *, ross: bool = False,
         opts = ModalStudySpec()
     else:
         data = read_toml(config)
+        unknown = sorted(set(data) - {"rotor", "modal"})
+        if unknown:  # a misspelt table was silently ignored (issue 16 review)
+            import difflib
+
+            k = unknown[0]
+            close = difflib.get_close_matches(k, ["rotor", "modal"], n=1)
+            fix = (f"rename [{k}] to [{close[0]}]." if close else
+                   f"remove [{k}]: `rotorlab modal` reads only [rotor] and [modal].")
+            raise ParameterError(f"{config}: " + message(f"The table [{k}]", "one of [rotor], "
+                                                         "[modal]", f"[{k}]", fix))
         if "rotor" not in data:
             raise ParameterError(missing_table_message(config, "rotor", data,
                                                        ", or pass --ross for a ROSS file"))

@@ -123,5 +123,10 @@ def keeps_store(store, what: str = "points"):
 
         if not Path(store).is_dir():  # interrupted before the store was made: nothing kept
             raise
+        batches = Path(store) / "batches"
+        if not (batches.is_dir() and any(batches.glob("batch-*.nc"))):
+            raise Interrupted(f"no {what} had finished yet, so none are kept ({store} holds only "
+                              "the sweep's description); run the same command again to start "
+                              "over.") from None
         raise Interrupted(f"the finished {what} are kept in {store}; run the same command "
                           "again to resume.") from None

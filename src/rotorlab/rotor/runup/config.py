@@ -53,7 +53,9 @@ class SpectrogramOptions(Spec):
     orders: list[float] = [1.0, 2.0]
 
 
-def _model_table(cfg: dict, config: Path) -> tuple[str, dict]:
+def _model_table(cfg: dict, config, folder: Path) -> tuple[str, dict]:
+    """``config`` names the source in messages; relative model files are looked up in
+    ``folder`` (then among the bundled data)."""
 
     if "model" not in cfg:
         raise ConfigError(f"{config}: the config must contain a [model] table with type = "
@@ -74,7 +76,7 @@ def _model_table(cfg: dict, config: Path) -> tuple[str, dict]:
         raise ConfigError(message(f"{config}: [model] 'file'", "a file name (a string)", src,
                                   "write file = \"chapter3_dmsdm.toml\" (quoted)."))
     if src is not None:
-        p = (config.parent / src)
+        p = folder / src
         if not p.is_file():
             from rotorlab.data import available
             from rotorlab.data import path as data_path
@@ -96,21 +98,25 @@ def build_inputs(config: Path):
     return inputs_from_dict(read_toml(config), Path(config))
 
 
-def inputs_from_dict(cfg: dict[str, Any], config: Path = Path("config.toml")):
+def inputs_from_dict(cfg: dict[str, Any], config: Path | None = None):
     """Parse a run-up mapping into (model, RunupSpec, bearing, crack, controller, spectrogram).
 
     Parameters
     ----------
     cfg : dict
         The parsed TOML.
-    config : Path
+    config : Path, optional
         Where it came from: relative model files are looked up beside it (then among the
-        bundled data), and error messages name it.
+        bundled data), and error messages name it. Without it (a sweep point, a mapping
+        built in Python) messages say "the run-up configuration" and relative model files
+        are looked up in the working directory.
     """
     from rotorlab.rotor.bearing import BallBearingSpec
     from rotorlab.rotor.crack import BreathingCrackSpec
     from rotorlab.rotor.runup.simulate import FeedbackControllerSpec, RunupSpec
 
+    folder = Path(config).parent if config is not None else Path(".")
+    config = config if config is not None else "the run-up configuration"
     unknown = set(cfg) - _KNOWN
     if unknown:
         import difflib
@@ -126,7 +132,7 @@ def inputs_from_dict(cfg: dict[str, Any], config: Path = Path("config.toml")):
     crack = BreathingCrackSpec.from_dict(cfg["crack"], source=src) if "crack" in cfg else None
     ctrl = FeedbackControllerSpec.from_dict(cfg["controller"], source=src) if "controller" in cfg else None
     sgram = SpectrogramOptions.from_dict(cfg.get("spectrogram", {}), source=src)
-    kind, fields = _model_table(cfg, config)
+    kind, fields = _model_table(cfg, config, folder)
     reduce = fields.pop("__reduce__")
     if kind == "dmsdm":
         from rotorlab.rotor.dmsdm import DmsdmSpec, build_dmsdm_model
