@@ -72,3 +72,21 @@ def test_unit_named_for_optional_fields():
     with pytest.raises(ParameterError, match=r"> 0 \(m\)"):
         _Opt(length=-1.0)
     assert _Opt(length="20 mm").length == pytest.approx(0.02)
+
+
+def test_a_misspelt_union_table_gets_one_line_naming_the_right_one(tmp_path):
+    """Regression (issue 16 review): [lobes.proces] beside [lobes.process.coefficients] printed
+    pydantic's 'Unable to extract tag using discriminator' before the useful hint."""
+    from importlib.resources import files
+
+    from rotorlab.core.errors import ParameterError
+    from rotorlab.machining.spec import LobesSpec
+
+    text = files("rotorlab.data").joinpath("lobes_turning_ch7.toml").read_text()
+    cfg = tmp_path / "l.toml"
+    cfg.write_text(text.replace("[lobes.process]", "[lobes.proces]"))
+    with pytest.raises(ParameterError) as info:
+        LobesSpec.from_toml(cfg, section="lobes")
+    msg = str(info.value)
+    assert "discriminator" not in msg and "rename 'proces' to 'process'" in msg
+    assert msg.count("\n") == 0

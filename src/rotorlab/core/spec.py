@@ -380,8 +380,8 @@ def format_validation_error(exc: ValidationError, root: type) -> str:
         kind = err["type"]
         got = err.get("input")
         owner = model.__name__ if model is not None else root.__name__
-        if kind == "missing" and (loc[:-1], name) in renamed:
-            continue
+        if kind in ("missing", "union_tag_not_found") and (loc[:-1], name) in renamed:
+            continue  # a consequence of the typo ([lobes.proces] leaves 'process' without a tag)
         if kind == "extra_forbidden":
             allowed = sorted(model.model_fields) if model is not None else []
             close = difflib.get_close_matches(str(name), allowed, n=1, cutoff=0.5)
