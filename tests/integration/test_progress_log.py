@@ -72,7 +72,9 @@ def test_ctrl_c_in_a_sweep_names_the_store_and_how_to_resume(tmp_path, monkeypat
     out = tmp_path / "out"
 
     def interrupted(*a, **k):
-        (out / "store").mkdir(parents=True)  # the engine has made its store
+        # the engine has made its store and written one finished batch
+        (out / "store" / "batches").mkdir(parents=True)
+        (out / "store" / "batches" / "batch-000001.nc").write_bytes(b"")
         raise KeyboardInterrupt
 
     monkeypatch.setattr(engine, "run_sweep", interrupted)
