@@ -57,8 +57,8 @@ def python_rhs_factory(model, bearing, crack, profile):
         f = g - K @ q - C @ qd
         for (i, j), me, ph in ub:
             a = phi + ph
-            f[i] += me * (w * w * math.cos(a) - alpha * math.sin(a))
-            f[j] += me * (w * w * math.sin(a) + alpha * math.cos(a))
+            f[i] += me * (w * w * math.cos(a) + alpha * math.sin(a))
+            f[j] += me * (w * w * math.sin(a) - alpha * math.cos(a))
         th = th0 + bearing.cage_ratio * phi
         c, s = np.cos(th), np.sin(th)
         pen = np.maximum((q[iu] - q[ou]) * c + (q[iv] - q[ov]) * s - bearing.clearance, 0.0)

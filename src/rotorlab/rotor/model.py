@@ -13,8 +13,10 @@ Conventions
 * ``u`` is horizontal (x), ``v`` vertical (y, positive up); gravity acts in ``-v``.
 * The rotor spins about the positive axial direction; a forward whirl turns from ``+u`` to
   ``+v``. An unbalance ``m e`` at phase ``beta`` gives the force
-  ``m e (Omega^2 cos(phi + beta) + Omega' sin(phi + beta) * -1, ...)`` with ``phi`` the spin
-  angle (see :func:`unbalance_force`).
+  ``m e (Omega^2 cos(phi + beta) + Omega' sin(phi + beta),
+  Omega^2 sin(phi + beta) - Omega' cos(phi + beta))`` with ``phi`` the spin angle: minus the
+  mass times the acceleration of the point ``e (cos, sin)(phi + beta)`` (see
+  :func:`unbalance_force`).
 * A *station* is a named point of the model (a disk, a bearing, a pedestal) with the indices
   of its horizontal and vertical translational DOFs.
 """
@@ -135,8 +137,10 @@ def unbalance_force(model: LinearRotorModel, phi: float, omega: float, alpha: fl
     """Unbalance force vector (N) at spin angle ``phi`` (rad), speed ``omega`` (rad/s) and
     angular acceleration ``alpha`` (rad/s^2).
 
-    The centrifugal term is ``m e omega^2 [cos, sin](phi + beta)`` and the tangential
-    (acceleration) term ``m e alpha [-sin, cos](phi + beta)``.
+    The force is the inertia force ``-m d^2/dt^2 [e cos(phi + beta), e sin(phi + beta)]`` of
+    the eccentric mass: the centrifugal term ``m e omega^2 [cos, sin](phi + beta)`` and the
+    tangential term ``m e alpha [sin, -cos](phi + beta)`` (a mass being spun up lags and
+    pushes the shaft against the rotation; ROSS uses the same form).
 
     Examples
     --------
@@ -151,6 +155,6 @@ def unbalance_force(model: LinearRotorModel, phi: float, omega: float, alpha: fl
     for ub in model.unbalances:
         iu, iv = model.station(ub.station)
         a = phi + ub.phase
-        f[iu] += ub.me * (omega**2 * np.cos(a) - alpha * np.sin(a))
-        f[iv] += ub.me * (omega**2 * np.sin(a) + alpha * np.cos(a))
+        f[iu] += ub.me * (omega**2 * np.cos(a) + alpha * np.sin(a))
+        f[iv] += ub.me * (omega**2 * np.sin(a) - alpha * np.cos(a))
     return f

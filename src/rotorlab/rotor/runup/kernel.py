@@ -92,8 +92,8 @@ def rhs_nb(t, y, P, gain, dy):
         ca = math.cos(a)
         sa = math.sin(a)
         me = ub_r[k, 0]
-        r[ub_i[k, 0]] += me * (w2 * ca - alpha * sa)
-        r[ub_i[k, 1]] += me * (w2 * sa + alpha * ca)
+        r[ub_i[k, 0]] += me * (w2 * ca + alpha * sa)
+        r[ub_i[k, 1]] += me * (w2 * sa - alpha * ca)
     # ball bearings
     for k in range(b_i.shape[0]):
         iu, iv, ou, ov = b_i[k, 0], b_i[k, 1], b_i[k, 2], b_i[k, 3]
