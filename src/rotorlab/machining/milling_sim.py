@@ -31,8 +31,12 @@ The sign convention is that of eq 9.1 and :mod:`rotorlab.machining.forces`: posi
 moves the tool away from the uncut material. Integration is fixed-step RK4 with exactly
 ``n_tau`` steps per tooth period (a multiple of 100, so that the tool locus at 100 samples
 per revolution and the once-per-revolution samples fall on the grid); delayed values at the
-RK4 half steps are linear interpolations of the stored history. The kernel is compiled with
-numba (about 2 ms for 2 s at 20 kHz, NOTES.md).
+RK4 half steps are linear interpolations of the stored history. The grid is one of equal
+spindle angle, so a spindle-speed change (:class:`MillingRun`, closed-loop regulation) changes
+the step duration, never the delay in steps; only the history of the contact model in use is
+updated. The kernel is compiled with numba (a few ms for 2 s at 20 kHz;
+``benchmarks/bench_milling_sim.py``). A feed ramp (``feed_ramp_s``) reproduces the thesis
+experiment (0.1 mm/rev reached in 4 s).
 
 :func:`floquet_label` gives the ground-truth class of a point from the dominant Floquet
 multiplier ``mu`` of eq 9.14 (stable ``|mu| < 1``; period doubling: ``mu`` real and negative;
@@ -50,7 +54,7 @@ from rotorlab.core.errors import ParameterError, UnstableError, message
 from rotorlab.core.result import Result, jsonable
 from rotorlab.machining.spec import MillingSpec
 
-__all__ = ["simulate_milling", "MillingSimResult", "floquet_label", "LABELS", "CONTACTS"]
+__all__ = ["simulate_milling", "MillingRun", "MillingSimResult", "floquet_label", "LABELS", "CONTACTS"]
 
 #: Class names of the chatter labels (index = class code).
 LABELS = ("stable", "period_doubling", "hopf")
@@ -66,6 +70,7 @@ def _kernel():
     if _KERNEL is None:
         import numba
 
+        _compile_helpers()
         _KERNEL = numba.njit(cache=True, nogil=True)(_integrate)
     return _KERNEL
 
@@ -73,108 +78,106 @@ def _kernel():
 _KERNEL = None
 
 
-def _integrate(n_steps, n_tau, n_th, dt, tab, w, a0,
-               wx, zx, mx, wy, zy, my, contact, state0, out):  # pragma: no cover - numba
-    """RK4 over ``n_steps`` steps. ``out`` (n_steps + 1, 6): x, y, vx, vy, Fx, Fy.
+def _integrate(k0, k1, n_tau, n_th, dts, ws, a0s, tab, wx, zx, mx, wy, zy, my, contact,
+               out, surf, xt, yt):  # pragma: no cover - numba
+    """RK4 from grid point ``k0`` to ``k1`` (angle grid: ``n_tau`` steps per tooth period).
 
-    ``tab`` (2 n_th n_tau, 5): sin, cos, in-cut flag and the two force directions of tooth 0
-    at every half step of one revolution (tooth j lags by j n_tau steps).
-    Returns the index of the last finite step (n_steps if the run completed).
+    ``out`` (n + 1, 6): x, y, vx, vy, Fx, Fy; ``out[k0, :4]`` holds the start state. ``dts``,
+    ``ws``, ``a0s`` (n + 1,): step duration (s), depth (m) and feed (m) at every grid point, so a
+    spindle-speed change is a change of ``dts`` (the regenerative delay is always ``n_tau``
+    steps of angle). Only the history of the chosen ``contact`` is updated: ``surf``
+    (n + 1, n_th) for the fly-over model (0), ``xt``/``yt`` (n + 1,) for the thesis model (1),
+    none for the linear model (2). Returns the last finite grid point (``k1`` when complete).
     """
     n_half = tab.shape[0]
-    # surface histories: fly-over (per tooth, relative coordinate); thesis (x_T, y_T)
-    surf = np.zeros((n_steps + 1, n_th))
-    xt = np.zeros(n_steps + 1)
-    yt = np.zeros(n_steps + 1)
-    out[0, 0] = state0[0]
-    out[0, 1] = state0[1]
-    out[0, 2] = state0[2]
-    out[0, 3] = state0[3]
     s = np.empty(4)
-    k1 = np.empty(4)
-    k2 = np.empty(4)
-    k3 = np.empty(4)
-    k4 = np.empty(4)
+    k1s = np.empty(4)
+    k2s = np.empty(4)
+    k3s = np.empty(4)
+    k4s = np.empty(4)
     tmp = np.empty(4)
     f = np.empty(2)
-    dl = np.empty(4)  # delayed quantities at one stage time (x, y, xT, yT)
-    sd = np.empty(n_th)  # delayed surface per tooth at one stage time
-
-    for k in range(n_steps + 1):
-        # ---- surface update at grid point k (uses the state at t_k) ----------------------
+    dl = np.empty(4)  # delayed x, y (linear) or x_T, y_T (thesis) at one stage time
+    sd = np.empty(n_th)  # delayed surface per tooth at one stage time (fly-over)
+    for k in range(k0, k1 + 1):
         xk = out[k, 0]
         yk = out[k, 1]
         kd = k - n_tau
-        for j in range(n_th):
-            hi = (2 * k - 2 * j * n_tau) % n_half
-            sn = tab[hi, 0]
-            cs = tab[hi, 1]
-            jp = (j - 1) % n_th
-            prev = surf[kd, jp] if kd >= 0 else 0.0
-            cur = -(xk * sn + yk * cs)
-            cand = prev - a0 * sn
-            surf[k, j] = cand if cand > cur else cur
-        xd = out[kd, 0] if kd >= 0 else 0.0
-        yd = out[kd, 1] if kd >= 0 else 0.0
-        xtd = xt[kd] if kd >= 0 else 0.0
-        ytd = yt[kd] if kd >= 0 else 0.0
-        xt[k] = xd if xd < a0 + xtd else a0 + xtd
-        yt[k] = yd if yd < ytd else ytd
-        # forces at t_k (stored)
+        a0 = a0s[k]
+        w = ws[k]
+        base = (2 * k) % n_half
+        # ---- history update at grid point k (only the model in use) -------------------
+        if contact == 0:
+            for j in range(n_th):
+                hi = base - 2 * j * n_tau
+                if hi < 0:
+                    hi += n_half
+                sn = tab[hi, 0]
+                cs = tab[hi, 1]
+                jp = j - 1 if j > 0 else n_th - 1
+                prev = surf[kd, jp] if kd >= 0 else 0.0
+                cur = -(xk * sn + yk * cs)
+                cand = prev - a0 * sn
+                surf[k, j] = cand if cand > cur else cur
+        elif contact == 1:
+            xd = out[kd, 0] if kd >= 0 else 0.0
+            yd = out[kd, 1] if kd >= 0 else 0.0
+            xtd = xt[kd] if kd >= 0 else 0.0
+            ytd = yt[kd] if kd >= 0 else 0.0
+            xt[k] = xd if xd < a0 + xtd else a0 + xtd
+            yt[k] = yd if yd < ytd else ytd
         for q in range(4):
             s[q] = out[k, q]
-        _stage_delayed(k, 0.0, n_tau, n_th, out, surf, xt, yt, dl, sd)
-        _force(2 * k, s, dl, sd, tab, n_tau, w, a0, contact, f)
+        _stage_delayed(k, 0.0, n_tau, n_th, contact, out, surf, xt, yt, dl, sd)
+        _force(base, s, dl, sd, tab, n_tau, w, a0, contact, f)
         out[k, 4] = f[0]
         out[k, 5] = f[1]
-        if k == n_steps:
+        if k == k1:
             break
         if not (abs(xk) < 1.0 and abs(yk) < 1.0):
             return k
-        # ---- RK4 step k -> k + 1 ---------------------------------------------------------
-        _rhs(s, f, wx, zx, mx, wy, zy, my, k1)
-        _stage_delayed(k, 0.5, n_tau, n_th, out, surf, xt, yt, dl, sd)
+        dt = dts[k]
+        # ---- RK4 step k -> k + 1 ------------------------------------------------------
+        _rhs(s, f, wx, zx, mx, wy, zy, my, k1s)
+        _stage_delayed(k, 0.5, n_tau, n_th, contact, out, surf, xt, yt, dl, sd)
         for q in range(4):
-            tmp[q] = s[q] + 0.5 * dt * k1[q]
-        _force(2 * k + 1, tmp, dl, sd, tab, n_tau, w, a0, contact, f)
-        _rhs(tmp, f, wx, zx, mx, wy, zy, my, k2)
+            tmp[q] = s[q] + 0.5 * dt * k1s[q]
+        _force(base + 1, tmp, dl, sd, tab, n_tau, w, a0, contact, f)
+        _rhs(tmp, f, wx, zx, mx, wy, zy, my, k2s)
         for q in range(4):
-            tmp[q] = s[q] + 0.5 * dt * k2[q]
-        _force(2 * k + 1, tmp, dl, sd, tab, n_tau, w, a0, contact, f)
-        _rhs(tmp, f, wx, zx, mx, wy, zy, my, k3)
-        _stage_delayed(k, 1.0, n_tau, n_th, out, surf, xt, yt, dl, sd)
+            tmp[q] = s[q] + 0.5 * dt * k2s[q]
+        _force(base + 1, tmp, dl, sd, tab, n_tau, w, a0, contact, f)
+        _rhs(tmp, f, wx, zx, mx, wy, zy, my, k3s)
+        _stage_delayed(k, 1.0, n_tau, n_th, contact, out, surf, xt, yt, dl, sd)
         for q in range(4):
-            tmp[q] = s[q] + dt * k3[q]
-        _force(2 * k + 2, tmp, dl, sd, tab, n_tau, w, a0, contact, f)
-        _rhs(tmp, f, wx, zx, mx, wy, zy, my, k4)
+            tmp[q] = s[q] + dt * k3s[q]
+        _force(base + 2, tmp, dl, sd, tab, n_tau, w, a0, contact, f)
+        _rhs(tmp, f, wx, zx, mx, wy, zy, my, k4s)
         for q in range(4):
-            out[k + 1, q] = s[q] + dt / 6.0 * (k1[q] + 2.0 * k2[q] + 2.0 * k3[q] + k4[q])
-    return n_steps
+            out[k + 1, q] = s[q] + dt / 6.0 * (k1s[q] + 2.0 * k2s[q] + 2.0 * k3s[q] + k4s[q])
+    return k1
 
 
-def _stage_delayed(k, frac, n_tau, n_th, out, surf, xt, yt, dl, sd):  # pragma: no cover
-    """Delayed quantities at ``t_k + frac dt - tau`` (linear interpolation of the history)."""
+def _stage_delayed(k, frac, n_tau, n_th, contact, out, surf, xt, yt, dl, sd):  # pragma: no cover
+    """Delayed quantities one tooth period of angle before ``k + frac`` (linear interpolation)."""
     ka = k - n_tau
     kb = ka + 1
     wa = 1.0 - frac
     wb = frac
     if frac == 0.0:
         kb = ka
-        wb = 0.0
-        wa = 1.0
-    xa = out[ka, 0] if ka >= 0 else 0.0
-    xb = out[kb, 0] if kb >= 0 else 0.0
-    ya = out[ka, 1] if ka >= 0 else 0.0
-    yb = out[kb, 1] if kb >= 0 else 0.0
-    dl[0] = wa * xa + wb * xb
-    dl[1] = wa * ya + wb * yb
-    dl[2] = wa * (xt[ka] if ka >= 0 else 0.0) + wb * (xt[kb] if kb >= 0 else 0.0)
-    dl[3] = wa * (yt[ka] if ka >= 0 else 0.0) + wb * (yt[kb] if kb >= 0 else 0.0)
-    for j in range(n_th):
-        jp = (j - 1) % n_th
-        sa = surf[ka, jp] if ka >= 0 else 0.0
-        sb = surf[kb, jp] if kb >= 0 else 0.0
-        sd[j] = wa * sa + wb * sb
+    if contact == 0:
+        for j in range(n_th):
+            jp = j - 1 if j > 0 else n_th - 1
+            sa = surf[ka, jp] if ka >= 0 else 0.0
+            sb = surf[kb, jp] if kb >= 0 else 0.0
+            sd[j] = wa * sa + wb * sb
+    elif contact == 1:
+        dl[2] = wa * (xt[ka] if ka >= 0 else 0.0) + wb * (xt[kb] if kb >= 0 else 0.0)
+        dl[3] = wa * (yt[ka] if ka >= 0 else 0.0) + wb * (yt[kb] if kb >= 0 else 0.0)
+    else:
+        dl[0] = wa * (out[ka, 0] if ka >= 0 else 0.0) + wb * (out[kb, 0] if kb >= 0 else 0.0)
+        dl[1] = wa * (out[ka, 1] if ka >= 0 else 0.0) + wb * (out[kb, 1] if kb >= 0 else 0.0)
 
 
 def _force(h2, s, dl, sd, tab, n_tau, w, a0, contact, f):  # pragma: no cover - numba
@@ -184,14 +187,16 @@ def _force(h2, s, dl, sd, tab, n_tau, w, a0, contact, f):  # pragma: no cover - 
     f[1] = 0.0
     x = s[0]
     y = s[1]
+    if h2 >= n_half:
+        h2 -= n_half
     for j in range(sd.shape[0]):
-        hi = (h2 - 2 * j * n_tau) % n_half
+        hi = h2 - 2 * j * n_tau
+        if hi < 0:
+            hi += n_half
         if tab[hi, 2] == 0.0:
             continue
         sn = tab[hi, 0]
         cs = tab[hi, 1]
-        fx = tab[hi, 3]
-        fy = tab[hi, 4]
         if contact == 2:  # linear, eq 9.1
             h = (a0 + dl[0] - x) * sn + (dl[1] - y) * cs
         elif contact == 0:  # fly-over along the radial direction
@@ -206,8 +211,8 @@ def _force(h2, s, dl, sd, tab, n_tau, w, a0, contact, f):  # pragma: no cover - 
             if ys < 0.0:
                 ys = 0.0
             h = xs * sn + ys * cs
-        f[0] += w * fx * h
-        f[1] += w * fy * h
+        f[0] += w * tab[hi, 3] * h
+        f[1] += w * tab[hi, 4] * h
 
 
 def _rhs(s, f, wx, zx, mx, wy, zy, my, d):  # pragma: no cover - numba
@@ -242,23 +247,215 @@ def steps_per_tooth(speed_rpm: float, n_teeth: int, fs_hz: float) -> int:
 def estimate_milling(spec: MillingSpec, n_steps: int, what: str = "The milling simulation"):
     """Cost of a milling simulation of ``n_steps`` RK4 steps (:mod:`rotorlab.core.budget`).
 
-    Memory: the state history (6 values per step), the cut surface of every tooth and the
-    result copies. Time: four force and right-hand-side evaluations per step, about
-    0.1 us each per tooth (rough).
+    Memory: the state history (6 values per step), the step, depth and feed schedules, the cut
+    surface of every tooth and the result copies. Time: four force and right-hand-side
+    evaluations per step, about 0.1 us each per tooth (rough).
     """
     from rotorlab.core import budget
 
     nt = int(spec.n_teeth)
     return budget.time_steps(what, n_steps, 4,
                              "lower sample_rate_hz (20 kHz resolves the tool modes) or shorten "
-                             "the duration.", stored_values=(n_steps + 1) * (8 + nt),
+                             "the duration.", stored_values=(n_steps + 1) * (11 + nt),
                              seconds_per_step=4 * (1e-7 * nt + 1e-7))
+
+
+def _schedule_times(t0: float, t_end: float, dphi: float, rpm_a: float, rpm_b: float,
+                    ramp_s: float) -> np.ndarray:
+    """Grid times (s) of equal angle steps ``dphi`` (rad) from ``t0`` until ``t_end`` is reached.
+
+    The speed goes linearly from ``rpm_a`` to ``rpm_b`` over ``ramp_s`` (s) and then holds; the
+    angle is its exact integral, inverted in closed form (quadratic during the ramp).
+    """
+    oa, ob = 2 * np.pi * rpm_a / 60.0, 2 * np.pi * rpm_b / 60.0
+    if oa == ob or ramp_s <= 0:
+        n = int(math.ceil((t_end - t0) * ob / dphi - 1e-9))
+        return t0 + np.arange(n + 1) * (dphi / ob)
+    r = min(ramp_s, t_end - t0)
+    alpha = (ob - oa) / ramp_s
+    o_r = oa + alpha * r
+    phi_r = oa * r + 0.5 * alpha * r * r
+    phi_end = phi_r + o_r * (t_end - t0 - r)
+    n = int(math.ceil(phi_end / dphi - 1e-9))
+    phi = np.arange(n + 1) * dphi
+    t = np.empty(n + 1)
+    m = phi <= phi_r
+    t[m] = 2 * phi[m] / (oa + np.sqrt(np.maximum(oa * oa + 2 * alpha * phi[m], 0.0)))  # stable root
+    t[~m] = r + (phi[~m] - phi_r) / o_r
+    return t0 + t
+
+
+class MillingRun:
+    """A milling simulation advanced in chunks (closed-loop spindle control, schedules).
+
+    The time-domain kernel steps on an angle grid: ``steps_per_tooth`` steps per tooth period,
+    chosen at ``max_speed_rpm`` so the time step stays at or below ``1 / fs_hz``. A speed change
+    changes the duration of the steps, never the regenerative delay in steps, so the cut surface
+    of the previous passes stays exact across speed changes.
+
+    Parameters
+    ----------
+    spec : MillingSpec
+        The process (equal pitch).
+    max_speed_rpm : float
+        Highest spindle speed of the run (rpm).
+    max_duration_s : float
+        Longest simulated time (s): sets the preallocated history.
+    fs_hz : float
+        Target integration rate (Hz).
+    contact : {"fly_over", "thesis", "linear"}
+        Chip model.
+    feed_per_tooth_m : float
+        Feed per tooth (m) once the feed ramp is over.
+    feed_ramp_s : float
+        Feed ramp from zero to ``feed_per_tooth_m`` (s); 0: full feed from the start (the
+        thesis experiment reaches 0.1 mm/rev in 4 s).
+    initial_state : sequence of 4 floats
+        ``x, y`` (m), ``x', y'`` (m/s) at t = 0.
+
+    Examples
+    --------
+    >>> run = MillingRun(MillingSpec(), 2300.0, 0.4)
+    >>> run.advance(0.2, 2125.0, 1e-3); run.advance(0.2, 2200.0, 1e-3, ramp_s=0.05)
+    >>> r = run.result(); round(float(r.data["spindle_rpm"].values[-1]))
+    2200
+    """
+
+    def __init__(self, spec: MillingSpec, max_speed_rpm: float, max_duration_s: float, *,
+                 fs_hz: float = 20000.0, contact: str = "fly_over", feed_per_tooth_m: float = 1e-4,
+                 feed_ramp_s: float = 0.0, initial_state=(0.0, 0.0, 0.0, 0.0)):
+        _check(spec, max_speed_rpm, 0.0, feed_per_tooth_m, max_duration_s, fs_hz, contact, initial_state)
+        if not (np.isfinite(feed_ramp_s) and feed_ramp_s >= 0):
+            raise ParameterError(message("The 'feed_ramp_s'", "a number >= 0 (s)", feed_ramp_s,
+                                         "use 0 (full feed at once) or e.g. 4 s (thesis experiment)."))
+        self.spec = spec
+        self.contact = contact
+        self.n_th = int(spec.n_teeth)
+        self.n_tau = steps_per_tooth(max_speed_rpm, self.n_th, fs_hz)
+        self.dphi = 2 * np.pi / (self.n_th * self.n_tau)
+        self.max_speed_rpm = float(max_speed_rpm)
+        self.feed = float(feed_per_tooth_m)
+        self.feed_ramp_s = float(feed_ramp_s)
+        dt_min = self.dphi / (2 * np.pi * max_speed_rpm / 60.0)
+        n_max = int(math.ceil(max_duration_s / dt_min * 1.000001)) + 2
+        from rotorlab.core import budget
+
+        budget.check(estimate_milling(spec, n_max, f"The milling simulation up to {max_speed_rpm:g} rpm "
+                                      f"({max_duration_s:g} s in steps of {dt_min:.3g} s)"))
+        self.out = np.zeros((n_max + 1, 6))
+        self.out[0, :4] = np.asarray(initial_state, float)
+        self.t = np.zeros(n_max + 1)
+        self.rpm = np.zeros(n_max + 1)
+        self.ws = np.zeros(n_max + 1)
+        self.a0s = np.zeros(n_max + 1)
+        self.dts = np.zeros(n_max + 1)
+        self.surf = np.zeros((n_max + 1, self.n_th) if contact == "fly_over" else (1, 1))
+        self.xt = np.zeros(n_max + 1 if contact == "thesis" else 1)
+        self.yt = np.zeros_like(self.xt)
+        from rotorlab.machining.forces import immersion_angles
+
+        phi_st, phi_ex = immersion_angles(spec.radial_immersion, spec.mode)
+        self.tab = _angle_table(spec, self.n_tau, phi_st, phi_ex)
+        fy = spec.frequency_y_hz or spec.frequency_hz
+        zy = spec.damping_ratio if spec.damping_ratio_y is None else spec.damping_ratio_y
+        my = spec.modal_mass_y or spec.modal_mass
+        self._modal = (2 * np.pi * spec.frequency_hz, spec.damping_ratio, spec.modal_mass, 2 * np.pi * fy, zy, my)
+        self.k = 0  # last computed grid point
+        self.speed0 = None
+
+    @property
+    def time_s(self) -> float:
+        """Simulated time so far (s)."""
+        return float(self.t[self.k])
+
+    @property
+    def steps_per_rev(self) -> int:
+        """Grid points per spindle revolution."""
+        return self.n_tau * self.n_th
+
+    def advance(self, duration_s: float, speed_rpm: float, depth_m: float, *,
+                speed_to_rpm: float | None = None, ramp_s: float = 0.0) -> None:
+        """Simulate ``duration_s`` (s) more at ``depth_m`` (m).
+
+        The spindle is at ``speed_rpm`` (rpm) at the start of the chunk; with ``speed_to_rpm`` it
+        moves linearly to that speed over ``ramp_s`` (s) (or over the whole chunk if 0) and holds.
+        With ``ramp_s`` alone the speed ramps from the current speed to ``speed_rpm``.
+        """
+        if self.speed0 is None:
+            self.speed0 = float(speed_rpm)
+        t0 = self.time_s
+        cur = float(self.rpm[self.k]) if self.k > 0 else float(speed_rpm)
+        if speed_to_rpm is not None:
+            a, b, r = float(speed_rpm), float(speed_to_rpm), ramp_s or duration_s
+        elif ramp_s > 0:
+            a, b, r = cur, float(speed_rpm), ramp_s
+        else:
+            a, b, r = float(speed_rpm), float(speed_rpm), duration_s
+        for name, v in (("speed_rpm", a), ("speed_to_rpm", b)):
+            if not (np.isfinite(v) and 0 < v <= self.max_speed_rpm * (1 + 1e-9)):
+                raise ParameterError(message(f"The '{name}'", f"in (0, {self.max_speed_rpm:g}] rpm "
+                                             "(the run's max_speed_rpm)", v, "raise max_speed_rpm."))
+        if not (np.isfinite(depth_m) and depth_m >= 0 and duration_s > 0):
+            raise ParameterError(message("The chunk", "depth_m >= 0 (m) and duration_s > 0 (s)",
+                                         (depth_m, duration_s), "give a positive duration."))
+        tg = _schedule_times(t0, t0 + duration_s, self.dphi, a, b, r)
+        n_new = tg.size - 1
+        k0, k1 = self.k, self.k + n_new
+        if k1 >= self.out.shape[0]:
+            raise ParameterError(message("The simulated time", f"at most the run's max_duration_s "
+                                         f"(room for {self.out.shape[0] - 1} steps)", f"{k1} steps",
+                                         "create the MillingRun with a longer max_duration_s."))
+        self.t[k0:k1 + 1] = tg
+        self.dts[k0:k1] = np.diff(tg)
+        self.rpm[k0:k1 + 1] = np.interp(tg, [t0, t0 + r], [a, b])
+        self.ws[k0:k1 + 1] = float(depth_m)
+        ramp = self.feed_ramp_s
+        self.a0s[k0:k1 + 1] = self.feed * (np.clip(tg / ramp, 0.0, 1.0) if ramp > 0 else 1.0)
+        kern = _kernel()
+        from rotorlab.core.interrupt import deferred_sigint
+
+        with deferred_sigint():  # a Ctrl-C is raised after the compiled loop, not inside it
+            last = kern(k0, k1, self.n_tau, self.n_th, self.dts, self.ws, self.a0s, self.tab,
+                        *self._modal, CONTACTS.index(self.contact), self.out, self.surf, self.xt, self.yt)
+        if last < k1 or not np.all(np.isfinite(self.out[k0:k1 + 1])):
+            raise UnstableError(message(
+                "The milling simulation", "bounded tool displacements (< 1 m)",
+                f"divergence at t = {self.t[last]:.3g} s ({self.rpm[last]:g} rpm, depth "
+                f"{depth_m * 1e3:g} mm, contact '{self.contact}')",
+                "the point is unstable; use contact=\"fly_over\" for the bounded chatter amplitude."))
+        self.k = k1
+
+    def result(self) -> MillingSimResult:
+        """The simulated record so far as a :class:`MillingSimResult` (copies)."""
+        import xarray as xr
+
+        n = self.k + 1
+        o = self.out[:n]
+        data = {"x": (("time_s",), o[:, 0].copy(), {"units": "m", "long_name": "tool displacement, feed"}),
+                "y": (("time_s",), o[:, 1].copy(), {"units": "m", "long_name": "tool displacement, normal"}),
+                "vx": (("time_s",), o[:, 2].copy(), {"units": "m/s"}),
+                "vy": (("time_s",), o[:, 3].copy(), {"units": "m/s"})}
+        data["fx"] = (("time_s",), o[:, 4].copy(), {"units": "N"})
+        data["fy"] = (("time_s",), o[:, 5].copy(), {"units": "N"})
+        rpm, ws, a0 = self.rpm[:n], self.ws[:n], self.a0s[:n]
+        scheduled = bool(np.ptp(rpm) > 0 or np.ptp(ws) > 0 or np.ptp(a0) > 0)
+        if scheduled:
+            data["spindle_rpm"] = (("time_s",), rpm.copy(), {"units": "rpm"})
+            data["depth"] = (("time_s",), ws.copy(), {"units": "m"})
+            data["feed_per_tooth"] = (("time_s",), a0.copy(), {"units": "m"})
+        tau = 60.0 / (self.speed0 * self.n_th)
+        ds = xr.Dataset(data, coords={"time_s": self.t[:n].copy()}, attrs={
+            "speed_rpm": float(self.speed0), "depth_m": float(ws[0]), "feed_per_tooth_m": self.feed,
+            "n_teeth": self.n_th, "tooth_period_s": tau, "steps_per_tooth": int(self.n_tau),
+            "dt_s": float(self.dts[0]), "contact": self.contact, "scheduled": int(scheduled),
+            "feed_ramp_s": self.feed_ramp_s})
+        return MillingSimResult(ds, self.spec)
 
 
 def simulate_milling(spec: MillingSpec, speed_rpm: float, depth_m: float, *,
                      feed_per_tooth_m: float = 1e-4, duration_s: float = 2.0,
                      fs_hz: float = 20000.0, contact: Literal["fly_over", "thesis", "linear"] = "fly_over",
-                     initial_state=(0.0, 0.0, 0.0, 0.0)) -> MillingSimResult:
+                     initial_state=(0.0, 0.0, 0.0, 0.0), feed_ramp_s: float = 0.0) -> MillingSimResult:
     """Simulate the milling process at one (speed, depth) point.
 
     Parameters
@@ -280,6 +477,9 @@ def simulate_milling(spec: MillingSpec, speed_rpm: float, depth_m: float, *,
         Chip model (see the module docstring).
     initial_state : sequence of 4 floats
         ``x, y`` (m) and ``x', y'`` (m/s) at t = 0.
+    feed_ramp_s : float
+        Feed ramp from zero to ``feed_per_tooth_m`` (s), as in the thesis experiment (0.1 mm/rev
+        reached in 4 s); 0: full feed from the start.
 
     Returns
     -------
@@ -299,59 +499,16 @@ def simulate_milling(spec: MillingSpec, speed_rpm: float, depth_m: float, *,
     ('time_s',)
     """
     _check(spec, speed_rpm, depth_m, feed_per_tooth_m, duration_s, fs_hz, contact, initial_state)
-    _compile_helpers()
-    kern = _kernel()
-    n_tau = steps_per_tooth(speed_rpm, spec.n_teeth, fs_hz)
-    tau = 60.0 / (speed_rpm * spec.n_teeth)
-    dt = tau / n_tau
-    n_steps = int(math.ceil(duration_s / dt))
-    from rotorlab.core import budget
-
-    budget.check(estimate_milling(spec, n_steps, f"The milling simulation at {speed_rpm:g} rpm "
-                                  f"({duration_s:g} s in steps of {dt:.3g} s)"))
-    from rotorlab.machining.forces import immersion_angles
-
-    phi_st, phi_ex = immersion_angles(spec.radial_immersion, spec.mode)
-    tab = _angle_table(spec, n_tau, dt, 2 * np.pi * speed_rpm / 60.0, phi_st, phi_ex)
-    fy = spec.frequency_y_hz or spec.frequency_hz
-    zy = spec.damping_ratio if spec.damping_ratio_y is None else spec.damping_ratio_y
-    my = spec.modal_mass_y or spec.modal_mass
-    out = np.zeros((n_steps + 1, 6))
-    from rotorlab.core.interrupt import deferred_sigint
-
-    with deferred_sigint():  # a Ctrl-C is raised after the compiled loop, not inside it
-        last = kern(n_steps, n_tau, int(spec.n_teeth), dt, tab, float(depth_m),
-                    float(feed_per_tooth_m), 2 * np.pi * spec.frequency_hz, spec.damping_ratio,
-                    spec.modal_mass, 2 * np.pi * fy, zy, my, CONTACTS.index(contact),
-                    np.asarray(initial_state, float), out)
-    if last < n_steps or not np.all(np.isfinite(out)):
-        raise UnstableError(message(
-            "The milling simulation", "bounded tool displacements (< 1 m)",
-            f"divergence at t = {last * dt:.3g} s ({speed_rpm:g} rpm, depth {depth_m * 1e3:g} mm, "
-            f"contact '{contact}')",
-            "the point is unstable; use contact=\"fly_over\" for the bounded chatter amplitude."))
-    import xarray as xr
-
-    t = np.arange(n_steps + 1) * dt
-    ds = xr.Dataset(
-        {"x": (("time_s",), out[:, 0], {"units": "m", "long_name": "tool displacement, feed"}),
-         "y": (("time_s",), out[:, 1], {"units": "m", "long_name": "tool displacement, normal"}),
-         "vx": (("time_s",), out[:, 2], {"units": "m/s"}),
-         "vy": (("time_s",), out[:, 3], {"units": "m/s"}),
-         "fx": (("time_s",), out[:, 4], {"units": "N"}),
-         "fy": (("time_s",), out[:, 5], {"units": "N"})},
-        coords={"time_s": t},
-        attrs={"speed_rpm": float(speed_rpm), "depth_m": float(depth_m),
-               "feed_per_tooth_m": float(feed_per_tooth_m), "n_teeth": int(spec.n_teeth),
-               "tooth_period_s": tau, "steps_per_tooth": int(n_tau), "dt_s": dt, "contact": contact},
-    )
-    return MillingSimResult(ds, spec)
+    run = MillingRun(spec, speed_rpm, duration_s, fs_hz=fs_hz, contact=contact,
+                     feed_per_tooth_m=feed_per_tooth_m, feed_ramp_s=feed_ramp_s, initial_state=initial_state)
+    run.advance(duration_s, speed_rpm, depth_m)
+    return run.result()
 
 
-def _angle_table(spec, n_tau, dt, omega, phi_st, phi_ex) -> np.ndarray:
+def _angle_table(spec, n_tau, phi_st, phi_ex) -> np.ndarray:
     """sin, cos, in-cut flag (eq 9.5) and force directions of tooth 0 per half step of a revolution."""
     h = np.arange(2 * spec.n_teeth * n_tau)
-    ph = np.mod(omega * 0.5 * dt * h, 2 * np.pi)
+    ph = np.mod(2 * np.pi * h / (2 * spec.n_teeth * n_tau), 2 * np.pi)
     sn, cs = np.sin(ph), np.cos(ph)
     g = ((ph > phi_st) & (ph < phi_ex)).astype(float)
     return np.ascontiguousarray(np.stack([sn, cs, g, spec.kt * cs + spec.kn * sn,
@@ -469,8 +626,8 @@ class MillingSimResult(Result):
         return ax
 
 
-def floquet_label(spec: MillingSpec, speed_rpm: float, depth_m: float, *, method: str = "sd1",
-                  order: int | None = 60, tol: float = 1e-6) -> dict[str, Any]:
+def floquet_label(spec: MillingSpec, speed_rpm: float, depth_m: float, *, method: str = "controlled",
+                  order: int | None = None, tol: float = 1e-6) -> dict[str, Any]:
     """Ground-truth class of a point from the dominant Floquet multiplier of eq 9.14.
 
     Parameters
@@ -481,11 +638,14 @@ def floquet_label(spec: MillingSpec, speed_rpm: float, depth_m: float, *, method
         Spindle speed (rpm).
     depth_m : float
         Axial depth of cut (m).
-    method : {"sd1", "sd0", "fd1", "spectral"}
-        Stability method of :func:`rotorlab.stability.lobes.multipliers` (first-order
-        semi-discretization by default, Insperger & Stepan 2004).
+    method : {"controlled", "sd1", "sd0", "fd1", "spectral"}
+        "controlled" (default): the error-controlled multiplier of
+        :func:`rotorlab.stability.adaptive.controlled_multiplier` (spectral collocation at two
+        resolutions, refined until ``| |mu| - 1 |`` exceeds the error estimate, 1e-4 target);
+        the others: one evaluation of :func:`rotorlab.stability.lobes.multipliers`.
     order : int, optional
-        Steps per period (semi/full discretization) or collocation order (spectral).
+        Steps per period (semi/full discretization) or collocation order (spectral); for
+        "controlled" the starting order (automatic by default).
     tol : float
         ``|Im mu| <= tol |mu|`` counts as real.
 
@@ -504,8 +664,15 @@ def floquet_label(spec: MillingSpec, speed_rpm: float, depth_m: float, *, method
     from rotorlab.machining.milling import milling_model
     from rotorlab.stability.lobes import multipliers
 
-    mu = multipliers(milling_model(spec), float(speed_rpm), float(depth_m), method=method, order=order)
-    m0 = complex(mu[0])
+    if method == "controlled":
+        from rotorlab.stability.adaptive import controlled_multiplier
+
+        m0 = controlled_multiplier(milling_model(spec), float(speed_rpm), float(depth_m), tol=1e-4,
+                                   order=order)["multiplier"]
+    else:
+        mu = multipliers(milling_model(spec), float(speed_rpm), float(depth_m), method=method,
+                         order=order)
+        m0 = complex(mu[0])
     tau = 60.0 / (speed_rpm * spec.n_teeth)
     real = abs(m0.imag) <= tol * max(abs(m0), 1e-300)
     if abs(m0) < 1.0:
