@@ -681,9 +681,19 @@ def tune_dmsdm(spec: DmsdmSpec, target_freqs_hz, target_shapes, *,
     order = np.argsort(Ff[:, 0], kind="stable")
     Xf, Ff = Xf[order], Ff[order]
     ic = int(np.flatnonzero(order == ic)[0])
-    tuned = spec.resolved().replace(**{p: float(v) for p, v in zip(params, values, strict=True)})
+    tuned = spec.resolved().replace(**{p: float(v) for p, v in zip(params, values, strict=True)},
+                                    name=_tuned_name(spec.name, params, len(f_t)))
     return _make_result(obj, tuned, params, stations, x0, lo, hi, values, psi,
                         10.0 ** Xf, Ff, ic, hist, method, seed, f_ref)
+
+
+def _tuned_name(name: str, params, n_modes: int) -> str:
+    """The tuned spec's name: the start's name without an "(untuned ...)" remark, plus what
+    was tuned (a run-up file of the tuned model must not say "untuned")."""
+    import re
+
+    base = re.sub(r"\s*\((un)?tuned[^)]*\)", "", str(name)).strip() or "DMSDM"
+    return f"{base} (tuned: {', '.join(params)} fitted to {n_modes} reference modes)"
 
 
 def _make_result(obj, tuned, params, stations, x0, lo, hi, values, psi, front_x,

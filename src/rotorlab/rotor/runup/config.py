@@ -2,7 +2,8 @@
 
 The mapping has ``[runup]`` (:class:`~rotorlab.rotor.runup.simulate.RunupSpec`), ``[model]``
 (``type = "dmsdm"`` or ``"fe"``, optional ``file`` = a model TOML relative to the config or a
-bundled one such as ``"chapter3_dmsdm.toml"``, optional ``reduce`` (FE: static condensation
+bundled one such as ``"chapter3_dmsdm.toml"``, optional ``section`` = a table of that file
+laid over its base ``[dmsdm]`` / ``[rotor]`` table, e.g. ``"dmsdm_tuned"``, optional ``reduce`` (FE: static condensation
 for the time run, default true), other keys override the model fields), optional
 ``[bearing]`` (:class:`~rotorlab.rotor.bearing.BallBearingSpec`), ``[crack]``
 (:class:`~rotorlab.rotor.crack.BreathingCrackSpec`), ``[controller]``
@@ -72,6 +73,12 @@ def _model_table(cfg: dict, config, folder: Path) -> tuple[str, dict]:
                                   "write reduce = true (FE models: condense for the time run)."))
     fields["__reduce__"] = reduce
     src = tab.pop("file", None)
+    section = tab.pop("section", None)
+    if section is not None and (not isinstance(section, str) or src is None):
+        raise ConfigError(message(f"{config}: [model] 'section'", "the name of a table of the "
+                                  "model file (a string, with 'file' given)", section,
+                                  "write file = \"chapter3_dmsdm.toml\" and section = "
+                                  "\"dmsdm_tuned\"."))
     if src is not None and not isinstance(src, str):
         raise ConfigError(message(f"{config}: [model] 'file'", "a file name (a string)", src,
                                   "write file = \"chapter3_dmsdm.toml\" (quoted)."))
@@ -87,8 +94,15 @@ def _model_table(cfg: dict, config, folder: Path) -> tuple[str, dict]:
                                           src, "check the file name."))
             p = data_path(src)
         data = read_toml(p)
-        section = "dmsdm" if kind == "dmsdm" else "rotor"
-        fields.update(dict(data.get(section, data)))
+        base = "dmsdm" if kind == "dmsdm" else "rotor"
+        fields.update(dict(data.get(base, data)))
+        if section is not None and section != base:
+            # an override table (e.g. [dmsdm_tuned]) laid over the base table
+            if section not in data:
+                raise ConfigError(message(f"{config}: [model] 'section'", "a table of "
+                                          f"{src} ({', '.join(sorted(data))})", section,
+                                          "check the table name."))
+            fields.update(dict(data[section]))
     fields.update(tab)
     return kind, fields
 
