@@ -114,3 +114,123 @@ def test_a_failing_chapter_exits_1_and_says_what_to_do(tmp_path, monkeypatch):
     html = (tmp_path / "o" / "report.html").read_text()
     assert "What to do" in html and "24 of 24 sweep points failed" in html
     assert doc.read_text() == "old rows\n"
+
+
+# -- issue 17: a rerun reuses finished chapters; an interrupted chapter resumes its sweep -------
+def _fake_chapters(monkeypatch, calls: dict, interrupt: dict | None = None):
+    """Two fake chapters: 'chapter3' writes a file; 'chapter4' runs a 4-point demo sweep in
+    its directory (and raises KeyboardInterrupt after the sweep while ``interrupt['on']``)."""
+    import rotorlab.cases.base as base
+    from rotorlab.cases.base import CaseOutput, ValidationRow
+    from rotorlab.report import Report
+
+    def ch3(outdir, quick=False):
+        calls["chapter3"] = calls.get("chapter3", 0) + 1
+        outdir.mkdir(parents=True, exist_ok=True)
+        (outdir / "data.txt").write_text(f"quick={quick}")
+        rep = Report("Chapter 3 (fake)")
+        rep.section("Frequencies", "A computed value.")
+        rep.table([{"mode": 1, "f_hz": 35.0}])
+        return CaseOutput("chapter3", rows=[ValidationRow("Table 3.3", "f1 (Hz)", "35", "35.0",
+                                                          "1 %", "agrees")],
+                          report=rep, summary={"f1_hz": 35.0})
+
+    def ch4(outdir, quick=False):
+        from rotorlab.sweep import Grid, run_sweep
+
+        calls["chapter4"] = calls.get("chapter4", 0) + 1
+        log = outdir / "calls"
+        log.mkdir(parents=True, exist_ok=True)
+        res = run_sweep("demo.sleep", Grid({"demo.x": [1.0, 2.0, 3.0, 4.0]}), outdir / "store",
+                        base={"demo": {"x": 0.0, "log_dir": str(log)}}, workers=1, progress=False)
+        if interrupt and interrupt.get("on"):
+            raise KeyboardInterrupt
+        calls["points_computed"] = res.summary()["points_computed"]
+        rep = Report("Chapter 4 (fake)")
+        rep.text("Sweep done.")
+        return CaseOutput("chapter4", rows=[ValidationRow("Fig. 4.1", "n", "4", "4", "exact",
+                                                          "agrees")], report=rep,
+                          summary={"n": 4})
+
+    monkeypatch.setattr(base, "CHAPTERS", {"chapter3": "x:a", "chapter4": "x:b"})
+    monkeypatch.setattr(base, "load_chapter", lambda name: {"chapter3": ch3, "chapter4": ch4}[name])
+
+
+def _reproduce(out, *extra):
+    return CliRunner().invoke(app, ["reproduce", "--out", str(out), *extra])
+
+
+def test_rerun_reuses_finished_chapters_and_rebuilds_the_report(tmp_path, monkeypatch):
+    """Reference: the first run's own outputs. A rerun computes nothing (call counts), says
+    which chapters were reused, and writes the same report.html, validation table and
+    validation rows from the stored chapters; --force recomputes both."""
+    calls: dict = {}
+    _fake_chapters(monkeypatch, calls)
+    out = tmp_path / "o"
+    first = _reproduce(out, "--validation-md", str(tmp_path / "v1.md"))
+    assert first.exit_code == 0, first.output
+    assert calls == {"chapter3": 1, "chapter4": 1, "points_computed": 4}
+    html1 = (out / "report.html").read_text()
+    rows1 = json.loads((out / "summary.json").read_text())["chapters"]
+    second = _reproduce(out, "--validation-md", str(tmp_path / "v2.md"))
+    assert second.exit_code == 0, second.output
+    assert calls["chapter3"] == 1 and calls["chapter4"] == 1
+    assert "reused: chapter3, chapter4" in second.stdout and "computed: none" in second.stdout
+    assert (out / "report.html").read_text() == html1
+    assert (tmp_path / "v2.md").read_text() == (tmp_path / "v1.md").read_text()
+    rows2 = json.loads((out / "summary.json").read_text())["chapters"]
+    assert [r["validation"] for r in rows2.values()] == [r["validation"] for r in rows1.values()]
+    assert all(r["reused"] for r in rows2.values())
+    tail = second.stdout[second.stdout.index(f"written to {out}/:"):].splitlines()[1:]
+    assert tail and all(line.startswith("  ") for line in tail)  # what was written ends it
+    forced = _reproduce(out, "--force")
+    assert forced.exit_code == 0, forced.output
+    assert calls["chapter3"] == 2 and calls["chapter4"] == 2
+    assert calls["points_computed"] == 4  # --force also recomputes the sweep points
+    assert "reused:" not in forced.stdout
+
+
+def test_other_settings_or_changed_outputs_are_recomputed(tmp_path, monkeypatch):
+    """A chapter is reused only with the same --quick, rotorlab version and bundled configs,
+    and only if its files are unchanged."""
+    import rotorlab
+    from rotorlab.cases import resume
+
+    calls: dict = {}
+    _fake_chapters(monkeypatch, calls)
+    out = tmp_path / "o"
+    assert _reproduce(out, "--only", "chapter3").exit_code == 0
+    assert _reproduce(out, "--only", "chapter3", "--quick").exit_code == 0
+    assert calls["chapter3"] == 2 and (out / "chapter3" / "data.txt").read_text() == "quick=True"
+    assert _reproduce(out, "--only", "chapter3", "--quick").exit_code == 0
+    assert calls["chapter3"] == 2
+    (out / "chapter3" / "data.txt").write_text("edited")
+    assert _reproduce(out, "--only", "chapter3", "--quick").exit_code == 0
+    assert calls["chapter3"] == 3
+    monkeypatch.setattr(rotorlab, "__version__", "0.2.0")
+    assert _reproduce(out, "--only", "chapter3", "--quick").exit_code == 0
+    assert calls["chapter3"] == 4
+    monkeypatch.setattr(resume, "bundled_config_hash", lambda: "another")
+    res = _reproduce(out, "--only", "chapter3", "--quick")
+    assert calls["chapter3"] == 5 and "computed: chapter3" in res.stdout
+
+
+def test_an_interrupted_reproduce_resumes(tmp_path, monkeypatch):
+    """Ctrl-C in chapter4 (after chapter3 finished and after chapter4's sweep): exit 130 with
+    a message saying a rerun resumes; the rerun reuses chapter3 and computes none of
+    chapter4's four sweep points again (counted by demo.sleep's call log)."""
+    calls: dict = {}
+    interrupt = {"on": True}
+    _fake_chapters(monkeypatch, calls, interrupt)
+    out = tmp_path / "o"
+    res = _reproduce(out)
+    assert res.exit_code == 130
+    assert "reuses the finished chapters" in res.output
+    assert not (out / "chapter4" / "chapter.json").exists()
+    interrupt["on"] = False
+    res = _reproduce(out)
+    assert res.exit_code == 0, res.output
+    assert calls["chapter3"] == 1 and calls["chapter4"] == 2
+    assert calls["points_computed"] == 0
+    assert len(list((out / "chapter4" / "calls").iterdir())) == 4
+    assert "reused: chapter3 " in res.stdout and "computed: chapter4" in res.stdout

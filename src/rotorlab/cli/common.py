@@ -193,6 +193,90 @@ def echo_summary(summary: dict, keys: list[str] | None = None) -> None:
             typer.echo(f"{k}: {summary[k]}")
 
 
+#: What a file is, by name or suffix, for :func:`echo_written`.
+_WHAT = {"report.html": "the report: open it in a browser",
+         "summary.json": "headline figures, rotorlab version and settings (JSON)",
+         "validation.md": "the validation table (markdown)",
+         "reproduce.log": "the log of the run",
+         "error.log": "the traceback of a failure",
+         ".nc": "result data (netCDF; rotorlab.core.result.Result.load)",
+         ".json": "JSON data", ".html": "HTML page", ".png": "figure (PNG)",
+         ".md": "markdown", ".log": "log", ".csv": "table (CSV)", ".npz": "arrays (numpy .npz)"}
+
+
+def _size(n: float) -> str:
+    for unit in ("B", "kB", "MB", "GB"):
+        if n < 1000 or unit == "GB":
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
+        n /= 1000.0
+    return f"{n:.1f} GB"  # pragma: no cover
+
+
+def _describe(p: Path) -> tuple[str, str]:
+    """(size, what) of a written file or directory."""
+    if p.is_dir():
+        files = [f for f in p.rglob("*") if f.is_file()]
+        what = ("resumable sweep store (rerun the command to resume)" if "store" in p.name
+                else "chapter outputs" if p.name.startswith(("chapter", "diagnosis", "machining"))
+                else "directory")
+        return _size(sum(f.stat().st_size for f in files)), f"{what}, {len(files)} files"
+    what = _WHAT.get(p.name) or _WHAT.get(p.suffix, "file")
+    return _size(p.stat().st_size), what
+
+
+def written_lines(out: str | Path | None, paths=None) -> list[str]:
+    """The lines :func:`echo_written` prints (see there)."""
+    if out is None and not paths:
+        return ["written: nothing (give --out DIR to keep the results)"]
+    out = Path(out) if out is not None else None
+    if paths is None:
+        paths = sorted(p for p in out.iterdir() if not p.name.startswith(".")) if (
+            out is not None and out.is_dir()) else []
+    items = []
+    for p in dict.fromkeys(Path(q) for q in paths):
+        if not p.exists():
+            continue
+        try:
+            name = p.relative_to(out).as_posix() if out is not None else str(p)
+        except ValueError:
+            name = str(p)
+        size, what = _describe(p)
+        items.append((name + ("/" if p.is_dir() else ""), size, what))
+    head = f"written to {out}/:" if out is not None else "written:"
+    if not items:
+        return [head.rstrip(":") + ": nothing"]
+    w = max(len(n) for n, _, _ in items)
+    return [head] + [f"  {n:<{w}}  {s:>8}  {what}" for n, s, what in items]
+
+
+def echo_written(out: str | Path | None, paths=None) -> None:
+    """End a command's output the same way: what was written where (to stdout).
+
+    Prints ``written to OUT/:`` and one line per file or directory: its name relative to
+    ``OUT`` (or its full path if elsewhere), its size and what it is. Every command calls
+    this last (after its headline figures), once its outputs are in place.
+
+    Parameters
+    ----------
+    out : path or None
+        The output directory (``None``: only ``paths``; neither: "written: nothing").
+    paths : list of paths, optional
+        The files and directories to list, in this order (default: everything in ``out``
+        except hidden files). Missing ones are skipped.
+
+    Examples
+    --------
+    ``rotorlab turning ... --out results/turning`` ends with::
+
+        written to results/turning/:
+          certificate.nc    41.2 kB  result data (netCDF; rotorlab.core.result.Result.load)
+          report.html      812.0 kB  the report: open it in a browser
+          summary.json       3.1 kB  headline figures, rotorlab version and settings (JSON)
+    """
+    for line in written_lines(out, paths):
+        typer.echo(line)
+
+
 def is_tty() -> bool:
     return sys.stderr.isatty()
 

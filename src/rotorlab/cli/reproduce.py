@@ -14,6 +14,7 @@ from rotorlab.cli.common import (
     NUMERIC_ERRORS,
     check_out_dir,
     check_out_file,
+    echo_written,
     fail,
     guarded,
     write_summary,
@@ -34,11 +35,19 @@ def register(app: typer.Typer) -> None:
         quick: bool = typer.Option(False, "--quick", help="Coarser settings (for smoke tests)."),
         validation_md: Path = typer.Option(
             None, "--validation-md", help="Also write the validation table to this markdown file."),
+        force: bool = typer.Option(
+            False, "--force", help="Recompute every chapter (default: reuse the chapters "
+            "finished in --out by this rotorlab version with the same settings)."),
     ):
         """Run the thesis case studies on the bundled defaults; write report.html and summary.json.
 
+        A rerun on the same --out reuses the chapters finished there by the same rotorlab
+        version with the same settings (--quick or not, bundled configuration files), and an
+        interrupted chapter resumes its finished sweep points; --force recomputes everything.
+
         Example: rotorlab reproduce --only chapter3 --out results/
         """
+        from rotorlab.cases import resume
         from rotorlab.cases.base import CHAPTERS, load_chapter
         from rotorlab.cases.validation_doc import write_validation_md
         from rotorlab.report import Report
@@ -59,18 +68,36 @@ def register(app: typer.Typer) -> None:
         report = Report("rotorlab: thesis case studies")
         report.text("Each section runs one chapter's case studies on the bundled defaults and "
                     "compares the results with the figures the thesis reports.")
-        summary: dict = {"chapters": {}, "failed": []}
+        settings = resume.chapter_settings(quick)
+        summary: dict = {"chapters": {}, "failed": [], "settings": settings}
         outputs = []
+        reused: list[str] = []
         for ch in chapters:
-            _log.info("[reproduce] %s ...", ch)
+            if not force:
+                res, man = resume.load_finished(out / ch, settings)
+                if res is not None:
+                    _log.info("[reproduce] %s reused (finished in %s)", ch, out / ch)
+                    reused.append(ch)
+                    outputs.append(res)
+                    summary["chapters"][ch] = {"seconds": man["seconds"], "reused": True,
+                                               **res.summary, "validation": res.rows_as_dicts()}
+                    if res.report is not None:
+                        report.extend(res.report)
+                    continue
+                if man != "not finished" or (out / ch / resume.STARTED).exists():
+                    _log.info("[reproduce] %s not reused: %s", ch, man)
+            how = resume.start_chapter(out / ch, settings, force=force)
+            _log.info("[reproduce] %s ... (%s)", ch, how)
             t0 = time.perf_counter()
             try:
                 res = load_chapter(ch)(out / ch, quick=quick)
             except KeyboardInterrupt:
                 done = ", ".join(c for c in chapters if c in summary["chapters"]) or "none"
-                raise Interrupted(f"chapters finished before {ch}: {done} (their figures are "
-                                  f"in {out}); report.html and summary.json are written at the "
-                                  "end, so they were not: run the command again.") from None
+                raise Interrupted(f"chapters finished before {ch}: {done} (kept in {out}); "
+                                  "report.html and summary.json are written at the end, so "
+                                  "they were not: run the same command again: it reuses the "
+                                  f"finished chapters and resumes {ch}'s finished sweep "
+                                  "points.") from None
             except Exception as exc:  # report it, keep the other chapters
                 failure = _failure(ch, exc, out / ch)
                 summary["failed"].append(failure)
@@ -79,8 +106,11 @@ def register(app: typer.Typer) -> None:
                 _log.info("[reproduce] %s failed: %s", ch, failure["error"])
                 continue
             dt = time.perf_counter() - t0
+            if not resume.save_finished(out / ch, res, settings, dt):
+                _log.info("[reproduce] %s: its report cannot be stored; it runs again next "
+                          "time", ch)
             outputs.append(res)
-            summary["chapters"][ch] = {"seconds": round(dt, 2), **res.summary,
+            summary["chapters"][ch] = {"seconds": round(dt, 2), "reused": False, **res.summary,
                                        "validation": res.rows_as_dicts()}
             if res.report is not None:
                 report.extend(res.report)
@@ -91,7 +121,16 @@ def register(app: typer.Typer) -> None:
         write_validation_md(out / "validation.md", outputs)
         if validation_md is not None and not summary["failed"]:
             write_validation_md(validation_md, outputs)
-        typer.echo(f"report: {path}")
+        computed = [c for c in chapters if c in summary["chapters"] and c not in reused]
+        if reused:
+            typer.echo(f"reused: {', '.join(reused)} (finished earlier in {out} by rotorlab "
+                       f"{settings['rotorlab_version']} with the same settings; --force "
+                       "recomputes them)")
+        typer.echo(f"computed: {', '.join(computed) or 'none'}")
+        written = [path, out / "summary.json", out / "validation.md", out / "reproduce.log"]
+        if validation_md is not None and not summary["failed"]:
+            written.append(validation_md)
+        echo_written(out, written + [out / c for c in chapters if (out / c).is_dir()])
         if summary["failed"]:
             names = ", ".join(f"{f['chapter']} ({f['kind']})" for f in summary["failed"])
             kept = (f" {validation_md} was not rewritten (it would lose the failed chapters' "
