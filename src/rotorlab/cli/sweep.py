@@ -20,7 +20,14 @@ from typing import Any
 
 import typer
 
-from rotorlab.cli.common import check_out_dir, echo_summary, guarded, staged_output, write_summary
+from rotorlab.cli.common import (
+    check_out_dir,
+    echo_summary,
+    echo_written,
+    guarded,
+    staged_output,
+    write_summary,
+)
 from rotorlab.core import budget
 from rotorlab.core.errors import ConfigError, message
 from rotorlab.core.interrupt import keeps_store
@@ -41,7 +48,13 @@ HELP = (
     "together.\n\n"
     "Writes DIR/store (resumable: run the same command again after an interruption), "
     "DIR/sweep.nc, DIR/summary.json and DIR/report.html. DASK_SCHEDULER_ADDRESS is used if "
-    "--scheduler is not given."
+    "--scheduler is not given.\n\n"
+    "A scheduler without TLS lets anyone who reaches its port run code on the workers: bind "
+    "it to a private interface (dask scheduler --host 10.0.0.5) and use TLS "
+    "(dask scheduler --protocol tls --tls-ca-file ca.pem --tls-cert s.pem --tls-key s.key), "
+    "then: rotorlab sweep FILE --scheduler tls://10.0.0.5:8786 --tls-ca-file ca.pem "
+    "--tls-cert client.pem --tls-key client.key (or set distributed.comm.tls.* in the dask "
+    "configuration and give only the tls:// address)."
 )
 
 
@@ -107,7 +120,15 @@ def sweep_command(
     config: Path = typer.Argument(..., help="The sweep TOML file."),
     out: Path = typer.Option(None, "--out", help="Output directory (default results/<name>)."),
     scheduler: str = typer.Option(None, "--scheduler",
-                                  help="Dask scheduler address, e.g. tcp://127.0.0.1:8786."),
+                                  help="Dask scheduler address, e.g. tcp://127.0.0.1:8786 or "
+                                  "tls://10.0.0.5:8786."),
+    tls_ca_file: Path = typer.Option(None, "--tls-ca-file", help="TLS: PEM file of the CA "
+                                     "that signed the scheduler's and the client's "
+                                     "certificates (makes the address tls://)."),
+    tls_cert: Path = typer.Option(None, "--tls-cert",
+                                  help="TLS: PEM file of this client's certificate."),
+    tls_key: Path = typer.Option(None, "--tls-key", help="TLS: PEM file of this client's "
+                                 "private key (if not in --tls-cert)."),
     workers: int = typer.Option(None, "--workers", help="Local worker processes."),
     batch_size: int = typer.Option(None, "--batch-size",
                                    help="Points per task (default: adapted to the cost)."),
@@ -125,19 +146,23 @@ def sweep_command(
 
     from rotorlab.report import Report
     from rotorlab.sweep.engine import check_scheduler_address, run_sweep
+    from rotorlab.sweep.security import scheduler_security
 
     out = Path(out) if out is not None else Path("results") / Path(config).stem
     check_out_dir(out)
     if scheduler is not None:
         scheduler = check_scheduler_address(scheduler)
     elif os.environ.get("DASK_SCHEDULER_ADDRESS"):
-        check_scheduler_address(os.environ["DASK_SCHEDULER_ADDRESS"])
+        scheduler = check_scheduler_address(os.environ["DASK_SCHEDULER_ADDRESS"])
+    scheduler, security = scheduler_security(scheduler, ca_file=tls_ca_file, cert=tls_cert,
+                                             key=tls_key)
     spec = load_sweep_file(config)
     with budget.confirm_long(yes), keeps_store(out / "store"):
         result = run_sweep(
             spec["analysis"], spec["grid"], out / "store", base=spec["base"],
             batch_size=batch_size if batch_size is not None else spec["batch_size"],
             workers=workers if workers is not None else spec["workers"], scheduler=scheduler,
+            security=security,
             progress=True if progress is None else ("always" if progress else False),
             resume=not no_resume, force=force, retry_failed=retry_failed)
     summary = result.summary()
@@ -166,7 +191,8 @@ def sweep_command(
             report.table(failures[:20])
         report.write(stage / "report.html")
     echo_summary(summary, ["n_points", "n_ok", "n_failed", "n_pending", "points_per_s"])
-    typer.echo(f"written: {out}")
+    echo_written(out, [out / "report.html", out / "summary.json", out / "sweep.nc",
+                       out / "store"])
     if summary["n_failed"]:
         typer.echo(f"error: {result.failure_message()} Fix: correct the cause, then rerun the "
                    "same command with --retry-failed (finished points are kept).", err=True)

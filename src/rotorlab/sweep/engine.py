@@ -81,8 +81,12 @@ def _unreachable(address: str, got: str) -> ParameterError:
         "DASK_SCHEDULER_ADDRESS / --scheduler to use local processes."))
 
 
-def connect_scheduler(address: str, timeout: float | None = None):
+def connect_scheduler(address: str, timeout: float | None = None, security: Any = None):
     """A ``distributed.Client`` on ``address``, or one clear error within ``timeout`` seconds.
+
+    ``security`` (a :class:`distributed.security.Security`, see
+    :func:`rotorlab.sweep.security.scheduler_security`) is required for a ``tls://``
+    scheduler; one that refuses the client's certificate is reported like an unreachable one.
 
     A refused or unreachable port fails at once (a plain TCP connection first); the dask
     handshake then runs in a daemon thread with a hard deadline, because ``Client(timeout=)``
@@ -101,7 +105,7 @@ def connect_scheduler(address: str, timeout: float | None = None):
 
     timeout = CONNECT_TIMEOUT_S if timeout is None else float(timeout)
     m = _SCHEDULER_RE.match(address)
-    if m is not None and m.group(1) in (None, "tcp"):
+    if m is not None and m.group(1) in (None, "tcp", "tls"):
         try:
             socket.create_connection((m.group(2).strip("[]"), int(m.group(3))),
                                      timeout=min(5.0, timeout)).close()
@@ -111,7 +115,8 @@ def connect_scheduler(address: str, timeout: float | None = None):
 
     def attempt():
         try:
-            box["client"] = Client(address, timeout=timeout, set_as_default=False)
+            box["client"] = Client(address, timeout=timeout, set_as_default=False,
+                                   **({"security": security} if security is not None else {}))
         except BaseException as exc:  # reported below, in the caller's thread
             box["error"] = exc
 
@@ -123,7 +128,15 @@ def connect_scheduler(address: str, timeout: float | None = None):
                            "(is another program listening on that port?)")
     if "error" in box:
         exc = box["error"]
-        raise _unreachable(address, f"{type(exc).__name__}: {str(exc)[:200]}") from None
+        got = f"{type(exc).__name__}: {str(exc)[:200]}"
+        if address.startswith("tls://") or security is not None:
+            raise ParameterError(message(
+                "The TLS connection to the dask scheduler", "a scheduler that accepts this "
+                "client's certificate", f"{address}: {got}", "give --tls-ca-file (the CA that "
+                "signed the scheduler's certificate) and --tls-cert/--tls-key (a client "
+                "certificate signed by the cluster's CA), and check the address is the "
+                "scheduler's tls:// address.")) from None
+        raise _unreachable(address, got) from None
     return box["client"]
 
 
@@ -292,8 +305,10 @@ class _InlineExecutor:
 class _Backend:
     """An executor plus what the driver needs to know about it."""
 
-    def __init__(self, workers: int | None, scheduler: Any, mp_context: str | None):
+    def __init__(self, workers: int | None, scheduler: Any, mp_context: str | None,
+                 security: Any = None):
         self.client = None
+        self.security = security
         self._own_client = False
         self.address = None
         if scheduler is None:
@@ -334,7 +349,8 @@ class _Backend:
         if isinstance(scheduler, Client):
             self.client = scheduler
         else:
-            self.client = connect_scheduler(check_scheduler_address(scheduler))
+            self.client = connect_scheduler(check_scheduler_address(scheduler),
+                                            security=self.security)
             self._own_client = True
         self.address = self.client.scheduler.address
         try:
@@ -516,7 +532,7 @@ def run_sweep(func: Callable | str, grid: Grid, store_dir: str | Path, *,
               workers: int | None = None, scheduler: Any = None,
               progress: bool | str = True, resume: bool = True, force: bool = False,
               retry_failed: bool = False, mp_context: str | None = None,
-              validate: bool = True) -> SweepResult:
+              validate: bool = True, security: Any = None) -> SweepResult:
     """Evaluate ``func`` at every point of ``grid``, storing each finished batch on disk.
 
     Parameters
@@ -557,6 +573,9 @@ def run_sweep(func: Callable | str, grid: Grid, store_dir: str | Path, *,
         Check every grid value with the analysis's own input checks before any point runs
         (:func:`validate_grid`); False leaves it to each point (a bad value is then a failed
         point, recorded with its message).
+    security : distributed.security.Security, optional
+        TLS certificates for a ``tls://`` scheduler
+        (:func:`rotorlab.sweep.security.scheduler_security`).
 
     Returns
     -------
@@ -590,7 +609,8 @@ def run_sweep(func: Callable | str, grid: Grid, store_dir: str | Path, *,
     # a dask cluster is connected before the store is created: a bad scheduler is one error
     # and leaves nothing behind (local pools start lazily and cannot fail that way)
     address = scheduler if scheduler is not None else os.environ.get("DASK_SCHEDULER_ADDRESS")
-    early = _Backend(workers, scheduler, mp_context) if address and address != "local" else None
+    early = (_Backend(workers, scheduler, mp_context, security) if address and address != "local"
+             else None)
     try:
         return _run_with_store(fn, identity, grid, store_dir, base, func, batch_size, workers,
                                scheduler, mp_context, progress, resume, force, retry_failed, early)
