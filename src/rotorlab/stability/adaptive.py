@@ -136,3 +136,129 @@ def controlled_multiplier(model, speed_rpm: float, depth_m: float, tol: float = 
                     "order": o1, "converged": True}
     return {"multiplier": mu1, "modulus_error": float(err), "method": method, "order": o1,
             "converged": False}
+
+
+def control_boundaries(make_evaluator, found, orders, method: str, tol: float, depth_max: float,
+                       rtol: float, refine: bool = True, max_levels: int = 6,
+                       max_order: int | None = None):
+    """Error estimate (and refinement) of every boundary found at the resolution ``orders``.
+
+    Each boundary ``w_0`` is located again, by a bracketed Illinois search around ``w_0``, at
+    the finer resolution ``o' = second_order(o)``; the estimate of the finer value is
+    ``e = richardson_factor * |w' - w| / w'``. With ``refine`` this is repeated (``o'`` ->
+    ``o''``...) until ``e <= tol`` or ``max_order``; a boundary whose estimate stays above
+    ``tol`` is moved by ``e w`` to the safe side (down for an onset of chatter, direction
+    +1; up for a return to stability, direction -1) and flagged.
+
+    Parameters
+    ----------
+    make_evaluator : callable
+        ``make_evaluator(speed_index, orders)`` -> evaluator ``ev(idx, w) -> (rho, mu)`` for
+        the speeds ``speed_index`` (indices into the diagram's speeds) at those orders.
+    found : list of list of (w, mu, direction)
+        Boundaries per speed at ``orders`` (m, complex, +-1).
+    orders : ndarray of int
+        Resolution per speed of ``found``.
+    method : str
+        "spectral" or a step method (sets the refinement factor).
+    tol : float
+        Relative tolerance on each critical depth (-).
+    depth_max : float
+        Largest depth of the diagram (m).
+    rtol : float
+        Root-finding tolerance (-).
+    refine, max_levels, max_order
+        Refinement switch, number of resolution levels and the largest order.
+
+    Returns
+    -------
+    found : list of list of (w, mu, direction)
+        Refined boundaries (safe side where not within ``tol``).
+    error : list of list of float
+        Relative error estimates (-) (``inf``: the boundary vanished at the finer resolution).
+    ok : list of list of bool
+        Estimate within ``tol``.
+    orders : ndarray of int
+        Finest resolution used per speed.
+    """
+    from rotorlab.stability.lobes import _illinois
+
+    if max_order is None:
+        max_order = P_MAX if method == "spectral" else 640
+    items = [(i, b) for i, v in enumerate(found) for b in range(len(v))]
+    W = np.array([found[i][b][0] for i, b in items], float)
+    MU = np.array([found[i][b][1] for i, b in items], complex)
+    D = np.array([found[i][b][2] for i, b in items], int)
+    S = np.array([i for i, _ in items], int)
+    E = np.full(W.size, np.inf)
+    orders = np.array(orders, int).copy()
+    pending = np.ones(W.size, bool)
+    rt = min(rtol, tol / 50.0)
+    for level in range(max_levels if refine else 1):
+        if not pending.any():
+            break
+        sp = np.unique(S[pending])
+        new = np.array([second_order(method, int(o)) for o in orders[sp]])
+        if np.all(new > max_order) and level > 0:
+            break
+        new = np.minimum(new, max_order)
+        ev = make_evaluator(sp, new)
+        loc = np.searchsorted(sp, S)          # local speed index of each boundary
+        k = np.nonzero(pending)[0]
+        k = k[orders[S[k]] < new[loc[k]]]
+        if k.size == 0:
+            break
+        w0 = W[k]
+        # brackets stay between the midpoints to the neighbouring boundaries of the same speed
+        lim_lo, lim_hi = _neighbour_limits(S, W, k, depth_max)
+        delta = np.clip(np.maximum(4 * tol, 2 * np.where(np.isfinite(E[k]), E[k], 0.0)), 1e-4, 0.5)
+        lo = np.maximum(w0 * (1 - delta), lim_lo)
+        hi = np.minimum(w0 * (1 + delta), lim_hi)
+        flo = np.log(np.maximum(ev(loc[k], lo)[0], 1e-300))
+        fhi = np.log(np.maximum(ev(loc[k], hi)[0], 1e-300))
+        for _ in range(3):          # widen brackets that show no sign change in the right sense
+            bad = ~((np.sign(fhi) * D[k] > 0) & (np.sign(flo) * D[k] < 0))
+            if not bad.any():
+                break
+            delta[bad] = np.minimum(3 * delta[bad], 0.9)
+            lo[bad] = np.maximum(w0[bad] * (1 - delta[bad]), lim_lo[bad])
+            hi[bad] = np.minimum(w0[bad] * (1 + delta[bad]), lim_hi[bad])
+            flo[bad] = np.log(np.maximum(ev(loc[k[bad]], lo[bad])[0], 1e-300))
+            fhi[bad] = np.log(np.maximum(ev(loc[k[bad]], hi[bad])[0], 1e-300))
+        good = (np.sign(fhi) * D[k] > 0) & (np.sign(flo) * D[k] < 0)
+        lost = k[~good]
+        E[lost] = np.inf
+        pending[lost] = False
+        kg = k[good]
+        if kg.size:
+            root, mu = _illinois(ev, loc[kg], lo[good], hi[good], flo[good], fhi[good], rt, depth_max)
+            E[kg] = richardson_factor(method) * np.abs(root - W[kg]) / root
+            W[kg], MU[kg] = root, mu
+            pending[kg[E[kg] <= tol]] = False
+        orders[sp] = np.maximum(orders[sp], new)
+    ok = E <= tol
+    unsafe = ~ok & np.isfinite(E)
+    W[unsafe] = W[unsafe] * (1 - D[unsafe] * np.minimum(E[unsafe], 0.99))
+    out = [[] for _ in found]
+    err = [[] for _ in found]
+    okl = [[] for _ in found]
+    for j, (i, _b) in enumerate(items):
+        out[i].append((W[j], MU[j], D[j]))
+        err[i].append(float(E[j]))
+        okl[i].append(bool(ok[j]))
+    return out, err, okl, orders
+
+
+def _neighbour_limits(S, W, k, depth_max):
+    """Bracket limits of boundaries ``k``: midpoints to the neighbours at the same speed (m)."""
+    lim_lo = np.full(k.size, depth_max * 1e-9)
+    lim_hi = np.full(k.size, depth_max * (1 + 1e-9))
+    for j, kk in enumerate(k):
+        same = np.nonzero((S == S[kk]) & (np.arange(S.size) != kk))[0]
+        below = W[same][W[same] < W[kk]]
+        above = W[same][W[same] > W[kk]]
+        if below.size:
+            lim_lo[j] = 0.5 * (W[kk] + below.max())
+        if above.size:
+            lim_hi[j] = 0.5 * (W[kk] + above.min())
+    return lim_lo, lim_hi

@@ -33,6 +33,7 @@ from scipy.linalg import expm
 from rotorlab.core.errors import ConfigError, ConvergenceError, ParameterError, message
 from rotorlab.core.result import Result, jsonable
 from rotorlab.core.threads import single_threaded
+from rotorlab.stability import adaptive as _ad
 from rotorlab.stability import fulldiscretization as _fd
 from rotorlab.stability import semidiscretization as _sd
 from rotorlab.stability import spectral as _sp
@@ -158,7 +159,8 @@ class _PointEvaluator:
         mu = np.empty(idx.size, complex)
         for k, (i, wk) in enumerate(zip(idx, w, strict=True)):
             try:
-                m = _system_multipliers(self.model.system(self.speeds[i], wk), self.method, self.order,
+                o = self.order if self.order is None or np.ndim(self.order) == 0 else int(self.order[i])
+                m = _system_multipliers(self.model.system(self.speeds[i], wk), self.method, o,
                                         dominant_only=True)
             except np.linalg.LinAlgError as exc:
                 raise ConvergenceError(f"{self.method} monodromy failed at {self.speeds[i]:.6g} rpm, "
@@ -185,19 +187,18 @@ class _CollocationEvaluator:
         self.chunk_bytes = 6e7          # working memory per batched solve/eig call
         fmax = _oscillation_frequency_hz(s.A0)
         groups: dict = {}
+        orders = None if order is None else np.broadcast_to(np.asarray(order, int), speeds.shape)
+        self.orders = np.zeros(speeds.size, int)     # the collocation order used per speed
         for i, n_rpm in enumerate(speeds):
-            sys1 = model.system(float(n_rpm), 1.0)
-            T = sys1.period if sys1.period is not None else float(sys1.delays.max())
-            if sys1.n_delay != 1 or abs(sys1.delays[0] - T) > 1e-9 * T:
-                raise _NotApplicable
-            edges = sys1.breakpoints if sys1.period is not None else np.array([0.0, T])
+            T, edges = _period_edges(model, float(n_rpm))
             mids = 0.5 * (edges[1:] + edges[:-1])
             halfw = 0.5 * np.diff(edges)
             ts = (mids[:, None] + halfw[:, None] * np.linspace(-0.96, 0.96, 7)[None, :]).ravel()
             Hs = np.asarray(model.H_fn(ts, float(n_rpm))).reshape(edges.size - 1, -1)
             act = np.any(Hs != 0, axis=1)
-            p = int(order) if order is not None else _auto_p(
+            p = int(orders[i]) if orders is not None else _auto_p(
                 float(np.diff(edges)[act].max()) if act.any() else T, fmax)
+            self.orders[i] = p
             key = (tuple(np.round(edges / T, 12)), tuple(act), p)
             g = groups.setdefault(key, {"idx": [], "T": [], "edges": edges / T, "act": act, "p": p})
             g["idx"].append(i)
@@ -220,7 +221,7 @@ class _CollocationEvaluator:
                 del groups[key]
             else:
                 mem += need
-        self.point = _PointEvaluator(model, speeds, "spectral", order) if self.point_speeds.any() else None
+        self.point = _PointEvaluator(model, speeds, "spectral", self.orders) if self.point_speeds.any() else None
         self.where = np.full((speeds.size, 2), -1, int)
         self.groups = []
         if model.depth_offset_fn is None:
@@ -301,6 +302,24 @@ def _check_finite(rho):
 
 class _NotApplicable(Exception):
     pass
+
+
+def _period_edges(model: RegenerativeModel, speed_rpm: float):
+    """``(T, edges)`` of the monodromy collocation at ``speed_rpm`` (as :class:`DelaySystem`
+    would build them), or :class:`_NotApplicable` (several delays, delay != period)."""
+    delays = np.atleast_1d(np.asarray(model.delays_fn(speed_rpm), float))
+    if model.period_fn is None:
+        T = float(delays.max())
+        edges = np.array([0.0, T])
+    else:
+        T = float(model.period_fn(speed_rpm))
+        bp = np.asarray([] if model.breakpoints_fn is None else model.breakpoints_fn(speed_rpm), float)
+        bp = np.unique(np.clip(np.concatenate([[0.0, T], bp]), 0, T))
+        edges = bp[np.concatenate([[True], np.diff(bp) > 1e-12 * T])]
+        edges[-1] = T
+    if delays.size != 1 or abs(delays[0] - T) > 1e-9 * T:
+        raise _NotApplicable
+    return T, edges
 
 
 def _evaluator(model, speeds, method, order):
@@ -388,6 +407,22 @@ def _find_boundaries(ev, n_speed, depth_max, n_scan, rtol, max_iter=60):
     flo, fhi = np.concatenate(flo_l), np.concatenate(fhi_l)
     stable_at_max_arr = np.array([F[i][-1] < 0 for i in range(n_speed)])
     direction = np.where(fhi > flo, 1, -1)
+    root, mu = _illinois(ev, s_idx, lo, hi, flo, fhi, rtol, depth_max, max_iter)
+    out = [[] for _ in range(n_speed)]
+    for k in range(root.size):
+        out[s_idx[k]].append((root[k], mu[k], direction[k]))
+    return out, stable_at_max_arr
+
+
+def _illinois(ev, s_idx, lo, hi, flo, fhi, rtol, depth_max, max_iter=60, mu_lo=None, mu_hi=None):
+    """Lock-step Illinois (modified regula falsi) on ``log rho`` over brackets ``[lo, hi]``.
+
+    Returns ``(root, mu)``: the bracket end with the smaller ``|log rho|`` and its critical
+    multiplier (evaluated once more only where neither end was ever evaluated here).
+    """
+    lo, hi, flo, fhi = (np.array(a, float) for a in (lo, hi, flo, fhi))
+    mlo = np.full(lo.size, np.nan + 0j) if mu_lo is None else np.array(mu_lo, complex)
+    mhi = np.full(lo.size, np.nan + 0j) if mu_hi is None else np.array(mu_hi, complex)
     side = np.zeros(lo.size, int)
     active = np.ones(lo.size, bool)
     for _ in range(max_iter):
@@ -398,12 +433,13 @@ def _find_boundaries(ev, n_speed, depth_max, n_scan, rtol, max_iter=60):
         x = b - fb * (b - a) / (fb - fa)
         bad = ~np.isfinite(x) | (x <= a) | (x >= b)
         x[bad] = 0.5 * (a[bad] + b[bad])
-        fx = np.log(np.maximum(ev(s_idx[act], x)[0], 1e-300))
+        r_x, m_x = ev(s_idx[act], x)
+        fx = np.log(np.maximum(r_x, 1e-300))
         left = np.sign(fx) == np.sign(fa)
         # Illinois: halve the retained end's value when the same side is kept twice
         keep_hi = left
-        lo[act[left]], flo[act[left]] = x[left], fx[left]
-        hi[act[~left]], fhi[act[~left]] = x[~left], fx[~left]
+        lo[act[left]], flo[act[left]], mlo[act[left]] = x[left], fx[left], m_x[left]
+        hi[act[~left]], fhi[act[~left]], mhi[act[~left]] = x[~left], fx[~left], m_x[~left]
         k_hi = act[keep_hi & (side[act] == 1)]
         fhi[k_hi] *= 0.5
         k_lo = act[~keep_hi & (side[act] == -1)]
@@ -411,13 +447,13 @@ def _find_boundaries(ev, n_speed, depth_max, n_scan, rtol, max_iter=60):
         side[act] = np.where(left, 1, -1)
         done = (hi[act] - lo[act] <= rtol * np.maximum(hi[act], depth_max * 1e-6)) | (fx == 0)
         active[act[done]] = False
-    root = np.where(np.abs(flo) < np.abs(fhi), lo, hi)
-    # critical multiplier at the boundary (evaluated at the root)
-    _, mu = ev(s_idx, root) if root.size else (None, np.zeros(0, complex))
-    out = [[] for _ in range(n_speed)]
-    for k in range(root.size):
-        out[s_idx[k]].append((root[k], mu[k], direction[k]))
-    return out, stable_at_max_arr
+    use_lo = np.abs(flo) < np.abs(fhi)
+    root = np.where(use_lo, lo, hi)
+    mu = np.where(use_lo, mlo, mhi)
+    miss = ~np.isfinite(mu)
+    if miss.any():
+        mu[miss] = ev(s_idx[miss], root[miss])[1]
+    return root, mu
 
 
 def _exact_boundaries(model: RegenerativeModel, speeds, depth_max):
@@ -566,6 +602,19 @@ class StabilityMapResult(Result):
         return ax
 
 
+def _orders_of(ev, n_speed: int, method: str, order) -> np.ndarray:
+    """Resolution per speed used by an evaluator (automatic spectral orders resolved)."""
+    if isinstance(ev, _CollocationEvaluator):
+        return ev.orders.copy()
+    if order is not None:
+        return np.broadcast_to(np.asarray(order, int), (n_speed,)).copy()
+    if method != "spectral":
+        return np.full(n_speed, METHODS[method])
+    from rotorlab.stability.adaptive import auto_order
+
+    return np.array([auto_order(ev.model, float(n)) or 12 for n in ev.speeds])
+
+
 def _check_grid(speeds_rpm, depth_max_m):
     speeds = np.atleast_1d(np.asarray(speeds_rpm, float))
     if speeds.ndim != 1 or speeds.size == 0 or np.any(~np.isfinite(speeds)) or np.any(speeds <= 0):
@@ -610,7 +659,8 @@ def estimate_cost(model: RegenerativeModel, n_evaluations: int, method: str, ord
 
 def lobes(model: RegenerativeModel, speeds_rpm, depth_max_m: float, method: str = "spectral",
           order: int | None = None, n_scan: int = 8, rtol: float = 1e-5,
-          reference_frequency_hz: float | None = None) -> LobesResult:
+          reference_frequency_hz: float | None = None, tol: float = 5e-3,
+          error_control: bool = True) -> LobesResult:
     """Stability lobe diagram by root-finding on the depth at each speed.
 
     Parameters
@@ -637,6 +687,15 @@ def lobes(model: RegenerativeModel, speeds_rpm, depth_max_m: float, method: str 
     reference_frequency_hz : float, optional
         Chatter frequencies are reported as the family member nearest to this frequency (Hz);
         default: the lowest natural frequency of the structure.
+    tol : float
+        Relative tolerance (-) of the discretisation error of every critical depth, > 0
+        (default 0.5 %). Each boundary is located again at a finer resolution
+        (:func:`rotorlab.stability.adaptive.control_boundaries`) and ``error_estimate`` is
+        the difference; with the automatic spectral order the resolution is raised until
+        the estimate is within ``tol``. Boundaries that cannot meet it are moved to the
+        safe side by the estimate and flagged (``within_tolerance`` = 0).
+    error_control : bool
+        False skips the second resolution (``error_estimate`` NaN; for convergence studies).
 
     Returns
     -------
@@ -655,17 +714,41 @@ def lobes(model: RegenerativeModel, speeds_rpm, depth_max_m: float, method: str 
         raise ParameterError(message("'n_scan'", "an integer >= 2", n_scan, "give e.g. n_scan=24."))
     if not (0 < rtol < 0.1):
         raise ParameterError(message("'rtol'", "a number in (0, 0.1)", rtol, "give e.g. 1e-6."))
+    if isinstance(tol, bool) or not isinstance(tol, (int, float, np.floating)) or not (0 < tol < 1):
+        raise ParameterError(message("The lobe tolerance 'tol'", "a number in (0, 1) (relative "
+                                     "error of the critical depth)", tol, "give e.g. tol = 0.005."))
     # about 20 evaluations per speed (scan + refinement) on the bundled configs
     estimate_cost(model, speeds.size * (int(n_scan) + 12), method, order,
                   f"The stability lobes of '{model.name}' ({speeds.size} speeds)")
     t0 = time.perf_counter()
+    ev = None
     with single_threaded():
         if method == "exact":
             found, stable_at_max, n_eval = _exact_boundaries(model, speeds, float(depth_max_m))
+            err = [[rtol] * len(v) for v in found]
+            okb = [[True] * len(v) for v in found]
+            orders = np.full(speeds.size, -1)
         else:
             ev = _evaluator(model, speeds, method, order)
-            found, stable_at_max = _find_boundaries(ev, speeds.size, float(depth_max_m), int(n_scan), rtol)
+            rt0 = max(rtol, tol / 10.0) if error_control else rtol
+            found, stable_at_max = _find_boundaries(ev, speeds.size, float(depth_max_m), int(n_scan), rt0)
             n_eval = ev.n_eval
+            orders = _orders_of(ev, speeds.size, method, order)
+            if error_control:
+                counter = [0]
+
+                def make_ev(idx, o):
+                    e = _evaluator(model, speeds[idx], method, o)
+                    counter.append(e)
+                    return e
+
+                found, err, okb, orders = _ad.control_boundaries(
+                    make_ev, found, orders, "spectral" if method == "spectral" else method, float(tol),
+                    float(depth_max_m), rtol, refine=(order is None or method != "spectral"))
+                n_eval += sum(e.n_eval for e in counter[1:])
+            else:
+                err = [[np.nan] * len(v) for v in found]
+                okb = [[False] * len(v) for v in found]
     wall = time.perf_counter() - t0
     s = model.closed_structure()
     if reference_frequency_hz is None:
@@ -678,13 +761,16 @@ def lobes(model: RegenerativeModel, speeds_rpm, depth_max_m: float, method: str 
     dirn = np.zeros((speeds.size, nb), np.int8)
     MU = np.full((speeds.size, nb), np.nan + 0j)
     FC = np.full((speeds.size, nb), np.nan)
+    ERR = np.full((speeds.size, nb), np.nan)
+    OK = np.zeros((speeds.size, nb), np.int8)
     period = np.empty(speeds.size)
     for i, v in enumerate(found):
-        sys_i = model.system(float(speeds[i]), 0.0)
-        T = sys_i.period if sys_i.period is not None else float(sys_i.delays.max())
+        T = float(model.period_fn(float(speeds[i]))) if model.period_fn is not None else \
+            float(np.max(model.delays_fn(float(speeds[i]))))
         period[i] = T
         for b, (w, mu, d) in enumerate(v):
             W[i, b], MU[i, b], dirn[i, b] = w, mu, d
+            ERR[i, b], OK[i, b] = err[i][b], okb[i][b]
             typ[i, b] = _classify(mu)
             base = 0.5 / T if typ[i, b] == 2 else abs(np.angle(mu)) / (2 * np.pi * T)
             kk = np.round((reference_frequency_hz - base) / (1 / T))
@@ -701,12 +787,16 @@ def lobes(model: RegenerativeModel, speeds_rpm, depth_max_m: float, method: str 
             "min_depth_m": (("speed_rpm",), first),
             "stable_at_depth_max": (("speed_rpm",), stable_at_max.astype(np.int8)),
             "period_s": (("speed_rpm",), period),
+            "error_estimate": (("speed_rpm", "boundary"), ERR),
+            "within_tolerance": (("speed_rpm", "boundary"), OK),
+            "order_used": (("speed_rpm",), np.asarray(orders, int)),
         },
         coords={"speed_rpm": speeds, "boundary": np.arange(nb)},
         attrs={"method": method, "order": -1 if order is None else int(order),
                "depth_max_m": float(depth_max_m), "n_scan": int(n_scan), "rtol": float(rtol),
                "model": model.name, "n_evaluations": int(n_eval), "wall_time_s": wall,
                "reference_frequency_hz": float(reference_frequency_hz),
+               "tol": float(tol), "error_control": int(bool(error_control)),
                "fast_path": int(method == "exact" or isinstance(ev, _CollocationEvaluator))},
     )
     return LobesResult(ds)
