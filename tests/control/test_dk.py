@@ -80,5 +80,7 @@ def test_real_vs_complex_on_a_lightly_damped_channel_matches_analytic():
     N = control.ss(control.tf([k * w * w], [1, 2 * zeta * w, w * w]))
     out = dk.real_vs_complex(N, n_real=1)
     assert out["mu_sweep"] == pytest.approx(k, rel=1e-6)
-    assert out["mu_mixed"] == pytest.approx(k, rel=1e-3)
-    assert out["mu_complex"] == pytest.approx(k / (2 * zeta * np.sqrt(1 - zeta**2)), rel=1e-3)
+    # certified peaks: at most rtol = 2e-3 above the exact value, never below it
+    assert k <= out["mu_mixed"] <= k * (1 + 2.1e-3)
+    exact_c = k / (2 * zeta * np.sqrt(1 - zeta**2))
+    assert exact_c * (1 - 1e-9) <= out["mu_complex"] <= exact_c * (1 + 2.1e-3)

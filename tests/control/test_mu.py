@@ -60,9 +60,11 @@ def test_nonsquare_performance_block_is_padded():
 def test_frequency_sweep_of_a_loop():
     # Reference: for a SISO channel, complex mu = |M(jw)|, peak = H-infinity norm.
     g = control.ss(control.tf([4], [1, 0.4, 4]))
-    res = mu_bounds(g, [Block("complex", 1)], omega=np.linspace(0.1, 4, 150))
+    res = mu_bounds(g, [Block("complex", 1)], omega=np.linspace(0.1, 4, 150), n_random=5)
     assert res.peak_upper == pytest.approx(float(control.linfnorm(g)[0]), rel=2e-3)
-    assert res.peak_lower == pytest.approx(res.peak_upper, rel=1e-9)
+    # grid values: lower = upper = |g| (rel 1e-9); certified peak within rtol = 2e-3 above
+    assert res.peak_lower == pytest.approx(res.summary()["peak_upper_grid"], rel=1e-9)
+    assert res.summary()["peak_upper_grid"] <= res.peak_upper <= res.peak_lower * (1 + 2.1e-3)
     assert res.summary()["gap_at_peak"] < 1e-9
 
 
@@ -86,3 +88,77 @@ def test_sweep_with_repeated_scalar_uses_lmi():
     rho = [np.max(np.abs(np.linalg.eigvals(h))) for h in freq_response(sys, w)]
     assert np.allclose(res.data["upper"].values, rho, rtol=3e-3)
     assert np.allclose(res.data["lower"].values, rho, rtol=1e-9)
+
+
+# ------------------------------------------------------------ certified peak (issue 13)
+def narrow_real_peak(b=2.0, w0=3.0, zeta=1e-4):
+    # M(jw) = j b w / (w0^2 - w^2 + 2 j zeta w0 w) is real only at w = w0 (and 0, where it is 0):
+    # real mu is |M(j w0)| = b / (2 zeta w0) there and 0 at every other frequency.
+    return control.ss(control.tf([b, 0], [1, 2 * zeta * w0, w0 ** 2])), b / (2 * zeta * w0)
+
+
+def test_certified_real_mu_finds_a_peak_between_grid_points():
+    # Reference (analytic): the narrow real-mu peak above; the grid avoids w0 on purpose.
+    from rotorlab.control.mu_peak import mu_peak, real_stability_margin
+
+    sys, exact = narrow_real_peak()
+    grid = np.linspace(0.1, 10, 200)
+    assert not np.any(np.isclose(grid, 3.0, rtol=1e-3))
+    gridded = max(mu_upper(h, [Block("real", 1)])[0] for h in
+                  __import__("rotorlab.control.lti", fromlist=["x"]).freq_response(sys, grid))
+    assert gridded < 0.01 * exact                        # what a plain grid reports
+    pk = mu_peak(sys, [Block("real", 1)], omega=grid)
+    assert exact <= pk.peak <= exact * (1 + 2.1e-3)
+    assert pk.omega_peak == pytest.approx(3.0, rel=1e-4)
+    # second method: the frequency-free real stability margin (pole on the axis at w0)
+    rm = real_stability_margin(sys, 1)
+    assert rm.mu_lower == pytest.approx(exact, rel=1e-6)   # bisection resolution
+    assert rm.omega_cross == pytest.approx(3.0, rel=1e-6)
+
+
+@pytest.mark.parametrize("seed", [0, 2, 4])
+def test_certified_mixed_peak_bounds_a_brute_force_real_sweep(seed):
+    # Reference: a brute-force real-parameter sweep (directions on the cube boundary,
+    # bisection on the destabilising scale: a lower bound of real mu) must lie below the
+    # certified upper bound; on these two-mode systems (zeta 2e-4, 5e-4) a 200-point grid
+    # of the AB13MD bound lies below the sweep (the failure the certificate removes).
+    from rotorlab.control.lti import default_grid, freq_response
+    from rotorlab.control.mu_peak import mu_peak, real_stability_margin
+
+    rng = np.random.default_rng(seed)
+    A = np.zeros((4, 4))
+    for i, (w, z) in enumerate([(3.0, 2e-4), (7.0, 5e-4)]):
+        A[2 * i:2 * i + 2, 2 * i:2 * i + 2] = [[0, 1], [-w * w, -2 * z * w]]
+    sys = control.ss(A, rng.normal(size=(4, 2)), rng.normal(size=(2, 4)), 0.1 * rng.normal(size=(2, 2)))
+    blocks = [Block("real", 1)] * 2
+    sweep = real_stability_margin(sys, 2).mu_lower
+    pk = mu_peak(sys, blocks)
+    assert sweep <= pk.peak * (1 + 1e-6)
+    assert pk.peak <= 1.05 * sweep                       # the D,G bound is tight here (< 5 %)
+    grid = max(mu_upper(h, blocks)[0] for h in freq_response(sys, default_grid(sys, n=200)))
+    assert grid < sweep
+
+
+def test_mu_bounds_refuses_an_unstable_system():
+    from rotorlab.core.errors import UnstableError
+
+    with pytest.raises(UnstableError, match="stable"):
+        mu_bounds(control.ss(control.tf([1], [1, -1])), [Block("complex", 1)])
+
+
+def test_real_block_on_a_complex_static_channel_is_refused():
+    with pytest.raises(ParameterError, match="Block 0 \\(real\\)"):
+        mu_bounds(np.array([[1 + 2j, 0.0], [0.0, 1.0]]), [Block("real", 1), Block("complex", 1)])
+
+
+def test_upper_below_lower_is_an_error_not_a_number(monkeypatch):
+    # A (deliberately broken) upper bound below the certified lower bound must raise.
+    from rotorlab.control import dk
+    from rotorlab.control import mu_peak as mp
+    from rotorlab.core.errors import ConvergenceError
+
+    sys, exact = narrow_real_peak()
+    real = mp.mu_peak
+    monkeypatch.setattr(mp, "mu_peak", lambda *a, **k: real(*a, **k)._replace(peak=0.5 * exact))
+    with pytest.raises(ConvergenceError, match="lower"):
+        dk.real_vs_complex(sys, n_real=1)

@@ -326,61 +326,54 @@ def reduce_controller(K, order: int, P, nmeas: int, ncon: int, blocks=None, omeg
     return ReducedController(Kr, K.nstates, Kr.nstates, pf, pr, st)
 
 
-def real_vs_complex(N, n_real: int, omega=None, n_grid: int = 9, alpha_max: float = 100.0) -> dict:
+def real_vs_complex(N, n_real: int, omega=None, n_grid: int = 9, alpha_max: float = 100.0,
+                    rtol: float = 2e-3) -> dict:
     """Conservatism of complex mu for real scalar parameters (robust-stability channel).
 
     ``N`` is the closed loop seen by the uncertainty, its first ``n_real`` inputs/outputs are
     the channels of real scalars ``delta_i`` (``w_i = delta_i z_i``), normalised so that
-    ``|delta_i| <= 1`` is the design range.
+    ``|delta_i| <= 1`` is the design range.  Both peaks are certified over all frequencies
+    (:func:`rotorlab.control.mu_peak.mu_peak`), so a narrow real-mu peak between grid points
+    cannot be missed; the sweep is frequency-free
+    (:func:`rotorlab.control.mu_peak.real_stability_margin`).
 
     Returns
     -------
     dict
-        ``mu_complex`` (peak AB13MD bound, all blocks complex), ``mu_mixed`` (peak AB13MD bound
-        with real scalars), ``mu_sweep`` (1 / smallest destabilising scale of the gridded real
-        parameter directions -- a lower bound of real mu), ``ratio_complex_to_sweep``.
+        ``mu_complex`` (certified peak, all blocks complex), ``mu_mixed`` (certified peak with
+        real scalars), ``mu_sweep`` (1 / smallest destabilising real perturbation found -- a
+        lower bound of real mu), ``omega_cross`` (rad/s, where that perturbation puts a pole
+        on the axis), ``ratio_complex_to_sweep``.
+
+    Raises
+    ------
+    ConvergenceError
+        If the sweep's lower bound exceeds the mixed upper bound (an upper bound below its
+        lower bound is a numerical failure, never a result).
     """
+    import control
+    from rotorlab.control.mu_peak import mu_peak, real_stability_margin
+
     N = lti.as_ss(N, "N")
     nr = n_real
     A = np.asarray(N.A, float)
     B1 = np.asarray(N.B, float)[:, :nr]
     C1 = np.asarray(N.C, float)[:nr]
     D11 = np.asarray(N.D, float)[:nr, :nr]
-    M11 = lti.as_ss(__import__("control").ss(A, B1, C1, D11))
+    M11 = lti.as_ss(control.ss(A, B1, C1, D11))
     w = lti.default_grid(M11, n=200) if omega is None else np.asarray(omega, float)
-    H = lti.freq_response(M11, w)
-    cb = [Block("complex", 1)] * nr
-    rb = [Block("real", 1)] * nr
-    mc = max(mu_upper(H[k], cb)[0] for k in range(w.size))
-    mm = max(mu_upper(H[k], rb)[0] for k in range(w.size))
-    mm = max(mm, max(mu_upper(lti.freq_response(M11, [0.0])[0], rb)[0], 0.0))
-    # gridded real sweep: directions on the boundary of the cube
-    g = np.linspace(-1, 1, n_grid)
-    mesh = np.array(np.meshgrid(*([g] * nr), indexing="ij")).reshape(nr, -1).T
-    dirs = mesh[np.max(np.abs(mesh), axis=1) > 1 - 1e-12]
-
-    def unstable(delta):
-        Dl = np.diag(delta)
-        E = np.eye(nr) - D11 @ Dl
-        if np.linalg.cond(E) > 1e12:
-            return True
-        Acl = A + B1 @ Dl @ np.linalg.solve(E, C1)
-        return bool(np.max(np.linalg.eigvals(Acl).real) >= 0)
-
-    amin = np.inf
-    for v in dirs:
-        if not unstable(alpha_max * v):
-            continue
-        lo, hi = 0.0, alpha_max
-        for _ in range(40):
-            mid = 0.5 * (lo + hi)
-            if unstable(mid * v):
-                hi = mid
-            else:
-                lo = mid
-        amin = min(amin, hi)
-    ms = 0.0 if not np.isfinite(amin) else 1.0 / amin
+    rm = real_stability_margin(M11, nr, n_grid=n_grid, alpha_max=alpha_max)
+    if np.isfinite(rm.omega_cross):
+        w = np.unique(np.concatenate([w, [rm.omega_cross]]))
+    pc = mu_peak(M11, [Block("complex", 1)] * nr, omega=w, rtol=rtol)
+    pm = mu_peak(M11, [Block("real", 1)] * nr, omega=w, rtol=rtol)
+    mc, mm, ms = pc.peak, pm.peak, rm.mu_lower
+    if ms > mm * (1 + 1e-6) + 1e-12:
+        raise ConvergenceError(message("Real mu", "sweep lower bound <= certified upper bound",
+                                       f"lower {ms:.6g} > upper {mm:.6g}",
+                                       "report this system: the upper-bound computation failed."))
     return {"mu_complex": float(mc), "mu_mixed": float(mm), "mu_sweep": float(ms),
+            "omega_cross": float(rm.omega_cross), "omega_peak_mixed": float(pm.omega_peak),
             "ratio_complex_to_sweep": float(mc / ms) if ms > 0 else float("inf")}
 
 

@@ -16,8 +16,11 @@ columns; ``mu(M) = 1 / min{ sigma_max(Delta) : det(I - M Delta) = 0 }``.
   known. Limitation: for structures made *only* of real scalars a complex ``M`` rarely has
   a real eigenvalue for random real ``delta``, so the lower bound at a single frequency is
   often 0 (still valid, but useless); use
-  :func:`rotorlab.control.dk.real_vs_complex` (gridded real-parameter sweep with bisection
-  on the destabilising scale) for purely real uncertainty.
+  :func:`rotorlab.control.mu_peak.real_stability_margin` (frequency-free: the smallest real
+  perturbation putting a pole on the axis) for purely real uncertainty.
+* Peak over frequency: :func:`mu_bounds` certifies the peak of the upper bound between the
+  grid points (:func:`rotorlab.control.mu_peak.mu_peak`), refuses an unstable ``M`` and
+  treats a lower bound above the upper bound as an error.
 
 References
 ----------
@@ -378,18 +381,26 @@ def _power_iteration(M, blocks, n_iter, rng, start):
 
 
 class MuResult(Result):
-    """mu bounds over frequency: variables ``upper``, ``lower``, ``dscale`` (block, omega)."""
+    """mu bounds over frequency: variables ``upper``, ``lower``, ``dscale`` (block, omega).
+
+    ``peak_upper`` is the certified peak (attribute ``peak_upper_certified``), which bounds
+    mu between the grid points too; the grid maximum is within ``rtol`` of it.
+    """
 
     def summary(self) -> dict:
         up, lo = self.data["upper"].values, self.data["lower"].values
         i = int(np.argmax(up))
-        return {"kind": self.kind, "peak_upper": float(up.max()), "peak_lower": float(lo.max()),
+        return {"kind": self.kind, "peak_upper": self.peak_upper, "peak_upper_grid": float(up.max()),
+                "peak_lower": float(lo.max()),
+                "certified": bool(self.data.attrs.get("certified", 0)),
+                "n_refined": int(self.data.attrs.get("n_refined", 0)),
                 "omega_peak_rad_s": float(self.data["omega"].values[i]),
                 "gap_at_peak": float(up[i] - lo[i])}
 
     @property
     def peak_upper(self) -> float:
-        return float(self.data["upper"].values.max())
+        """Peak upper bound: certified over all frequencies when ``certified`` (summary)."""
+        return float(self.data.attrs.get("peak_upper_certified", self.data["upper"].values.max()))
 
     @property
     def peak_lower(self) -> float:
@@ -409,13 +420,22 @@ class MuResult(Result):
         return ax
 
 
-def mu_bounds(sys, blocks, omega=None, lower: bool = True, n_random: int = 60) -> MuResult:
-    """Frequency sweep of the mu bounds of a stable system ``M(s)``.
+def mu_bounds(sys, blocks, omega=None, lower: bool = True, n_random: int = 60,
+              rtol: float = 2e-3) -> MuResult:
+    """Frequency sweep of the mu bounds of a stable system ``M(s)``, with a certified peak.
+
+    For full complex blocks and 1x1 real scalars the peak of the upper bound is
+    certified on the whole axis by :func:`rotorlab.control.mu_peak.mu_peak` (constant
+    D,G scalings held over intervals bounded by Hamiltonian eigenvalues; gaps bisected), so
+    a narrow real-mu peak between grid points cannot be missed; the points it adds are part
+    of the returned grid.  Repeated scalars use :func:`mu_upper_lmi` on the grid only
+    (``certified`` False in the summary).
 
     Parameters
     ----------
     sys : control.StateSpace
-        Closed-loop interconnection seen by Delta (inputs w_Delta, outputs z_Delta).
+        Closed-loop interconnection seen by Delta (inputs w_Delta, outputs z_Delta); must be
+        stable.
     blocks : list of Block
         Structure; repeated scalars use :func:`mu_upper_lmi` (slower, ``dscale`` = 1).
     omega : array_like, optional
@@ -424,25 +444,59 @@ def mu_bounds(sys, blocks, omega=None, lower: bool = True, n_random: int = 60) -
         Also compute certified lower bounds (slower).
     n_random : int
         Random candidates per frequency for the lower bound.
+    rtol : float
+        Relative margin of the certified peak over the grid peak (-).
 
     Returns
     -------
     MuResult
         ``upper``, ``lower`` (omega,), ``dscale`` (block, omega): the D-scale of each block
-        normalised to the last block (1 there).
+        normalised to the last block (1 there); attribute ``peak_upper`` is the certified
+        peak.
+
+    Raises
+    ------
+    UnstableError
+        If ``sys`` is unstable (mu of an unstable M certifies nothing).
+    ConvergenceError
+        If a certified lower bound exceeds the certified upper bound (numerical failure:
+        never reported as a number).
+    ParameterError
+        A static complex matrix (use :func:`mu_upper` / :func:`mu_lower` at one frequency);
+        a real block on a complex-valued channel of it is named.
     """
     import xarray as xr
 
-    sys = lti.as_ss(sys)
+    from rotorlab.control.mu_peak import check_real_blocks, mu_peak
+    from rotorlab.core.errors import ConvergenceError, UnstableError
+
     blocks = [b if isinstance(b, Block) else Block(*b) for b in blocks]
+    if isinstance(sys, (np.ndarray, list, complex)) and np.iscomplexobj(np.asarray(sys)):
+        check_real_blocks(sys, blocks)
+        raise ParameterError(message("'sys'", "an LTI system with real coefficients", "a static "
+                                     "complex matrix", "use mu_upper / mu_lower for one matrix."))
+    sys = lti.as_ss(sys)
+    if not lti.is_stable(sys):
+        raise UnstableError(message("The system seen by Delta", "stable (mu bounds hold for a "
+                                    "stable M only)", f"poles up to real part "
+                                    f"{float(np.max(lti.poles(sys).real)):.4g}",
+                                    "close the loop with a stabilising controller first."))
+    _check_blocks(blocks, (sys.noutputs, sys.ninputs))
     w = lti.default_grid(sys, n=120) if omega is None else np.asarray(omega, float)
+    use_lmi = any(b.kind == "scalar" or (b.kind == "real" and b.shape[0] > 1) for b in blocks)
+    certified, n_ref = False, 0
+    if not use_lmi:
+        pk = mu_peak(sys, blocks, omega=w, rtol=rtol)
+        extra = pk.omega[~np.isin(pk.omega, w)]
+        extra = extra[extra > 0] if np.all(w > 0) else extra
+        w = np.unique(np.concatenate([w, extra]))
+        certified, n_ref = True, pk.n_refined
     H = lti.freq_response(sys, w)
     up = np.zeros(w.size)
     lo = np.zeros(w.size)
     dsc = np.ones((len(blocks), w.size))
     sq_sizes = [max(b.shape) for b in blocks]
     so = np.cumsum([0] + sq_sizes)
-    use_lmi = any(b.kind == "scalar" or (b.kind == "real" and b.shape[0] > 1) for b in blocks)
     for k in range(w.size):
         if use_lmi:                      # repeated scalars: own LMI, no D-scales returned
             up[k] = mu_upper_lmi(H[k], blocks, rtol=1e-3)
@@ -452,7 +506,14 @@ def mu_bounds(sys, blocks, omega=None, lower: bool = True, n_random: int = 60) -
             dsc[:, k] = dn / dn[-1]
         if lower:
             lo[k] = mu_lower(H[k], blocks, n_iter=25, n_random=n_random, seed=k)[0]
+    peak = max(float(pk.peak), float(up.max())) if certified else float(up.max())
+    if lo.max() > peak * (1 + 1e-6) + 1e-12:
+        raise ConvergenceError(message("The mu bounds", "lower <= upper", f"certified lower "
+                                       f"{lo.max():.6g} above upper {peak:.6g}",
+                                       "report this system: the upper-bound computation failed."))
     ds = xr.Dataset({"upper": ("omega", up), "lower": ("omega", lo),
                      "dscale": (("block", "omega"), dsc)},
-                    coords={"omega": w, "block": np.arange(len(blocks))})
+                    coords={"omega": w, "block": np.arange(len(blocks))},
+                    attrs={"peak_upper_certified": peak, "certified": int(certified),
+                           "n_refined": int(n_ref)})
     return MuResult(ds)
