@@ -158,3 +158,29 @@ def unbalance_force(model: LinearRotorModel, phi: float, omega: float, alpha: fl
         f[iu] += ub.me * (omega**2 * np.cos(a) + alpha * np.sin(a))
         f[iv] += ub.me * (omega**2 * np.sin(a) - alpha * np.cos(a))
     return f
+
+
+def speed_matrices(model: LinearRotorModel, omega: float) -> tuple[np.ndarray, np.ndarray]:
+    """Stiffness (N/m) and damping (N s/m) matrices at spin speed ``omega`` (rad/s).
+
+    Equal to ``(model.K, model.C)`` unless the model has bearings with speed-dependent
+    coefficient tables (``model.meta["speed_bearings"]``, see
+    :mod:`rotorlab.rotor.bearing_table`): ``K`` and ``C`` then hold those bearings at their
+    reference speed and the difference to the coefficients at ``omega`` is added here.
+    """
+    tabs = model.meta.get("speed_bearings") if isinstance(model.meta, dict) else None
+    if not tabs:
+        return model.K, model.C
+    K = model.K.copy()
+    C = model.C.copy()
+    for b in tabs:
+        k, c = b["table"].coefficients(omega)
+        for A, blk in ((K, k - b["k_ref"]), (C, c - b["c_ref"])):
+            s = b["dofs"]
+            p = b.get("pedestal_dofs")
+            A[np.ix_(s, s)] += blk
+            if p is not None:
+                A[np.ix_(p, p)] += blk
+                A[np.ix_(s, p)] -= blk
+                A[np.ix_(p, s)] -= blk
+    return K, C
