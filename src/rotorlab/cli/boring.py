@@ -12,7 +12,13 @@ from pathlib import Path
 
 import typer
 
-from rotorlab.cli.common import check_out_dir, echo_summary, guarded, run_study_command
+from rotorlab.cli.common import (
+    check_out_dir,
+    echo_summary,
+    echo_written,
+    guarded,
+    run_study_command,
+)
 
 _HELP = """Active chatter control of a boring bar: open-loop lobes with the exact bore error,
 the rotating bar under the thesis and the consistent chip forms, loop shaping / PD / PD^lambda
@@ -55,5 +61,6 @@ def register(app: typer.Typer) -> None:
     ):
         check_out_dir(out)
         s = _run(config, out, quick)
-        echo_summary({"peak_force_n": {k: round(v["peak_force_n"], 1) for k, v in s["responses"].items()},
-                      "out": str(out)})
+        echo_summary({"peak_force_n": {k: round(v["peak_force_n"], 1)
+                                       for k, v in s["responses"].items()}})
+        echo_written(out)

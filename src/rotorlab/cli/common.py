@@ -180,9 +180,28 @@ def staged_output(outdir: str | Path):
     shutil.rmtree(stage, ignore_errors=True)
 
 
-def write_summary(path: Path, summary: dict) -> Path:
-    """Write a JSON summary (numpy values converted)."""
-    path.write_text(json.dumps(jsonable(summary), indent=2, sort_keys=False), encoding="utf-8")
+def write_summary(path: Path, summary: dict, spec=None) -> Path:
+    """Write a JSON summary (numpy values converted), with the rotorlab version that wrote it
+    (``rotorlab_version``, first) and, if given, the spec that produced it (``spec``).
+
+    Parameters
+    ----------
+    path : Path
+        The ``summary.json`` file.
+    summary : dict
+        The headline figures.
+    spec : Spec or dict, optional
+        The validated spec of the run (stored as its JSON form, SI units).
+    """
+    from rotorlab import __version__
+
+    data = {"rotorlab_version": __version__, **summary}
+    if spec is not None and "spec" not in data:
+        if hasattr(spec, "to_dict"):
+            data["spec"] = spec.to_dict()
+        elif isinstance(spec, dict):
+            data["spec"] = spec
+    path.write_text(json.dumps(jsonable(data), indent=2, sort_keys=False), encoding="utf-8")
     return path
 
 
@@ -319,7 +338,7 @@ def run_study_command(config: Path, out: Path, *, load_spec, run, write_figures,
     with staged_output(out) as stage:
         for name, result in study.results.items():
             result.save(stage / f"{name}.nc")
-        write_summary(stage / "summary.json", summary)
+        write_summary(stage / "summary.json", summary, spec=spec)
         report = Report(title)
         if headline is not None:
             headline(report, summary)

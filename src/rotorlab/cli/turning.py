@@ -12,7 +12,13 @@ from pathlib import Path
 
 import typer
 
-from rotorlab.cli.common import echo_summary, guarded, run_study_command
+from rotorlab.cli.common import (
+    check_out_dir,
+    echo_summary,
+    echo_written,
+    guarded,
+    run_study_command,
+)
 
 _HELP = """Active chatter control in turning of a flexible stepped shaft: LPV plant over
 (pass, tool location), velocity feedback, nominal H-infinity and polytopic LPV H-infinity
@@ -56,7 +62,8 @@ def register(app: typer.Typer) -> None:
         out: Path = typer.Option(Path("results/turning"), "--out", help="Output directory."),
         quick: bool = typer.Option(False, "--quick", help="Coarser grids and shorter simulations."),
     ):
+        check_out_dir(out)
         s = _run(config, out, quick)
         echo_summary({"critical_depth_um": {p: {k: round(1e6 * v["critical_depth_m"]) for k, v in row.items()}
-                                            for p, row in s["case"].items() if p.startswith("pass ")},
-                      "out": str(out)})
+                                            for p, row in s["case"].items() if p.startswith("pass ")}})
+        echo_written(out)

@@ -950,12 +950,18 @@ class SweepResult(Result):
         return path
 
     @staticmethod
-    def load(path: str | Path) -> SweepResult:
-        """Load a saved sweep result."""
+    def load(path: str | Path, check_version: bool = True) -> SweepResult:
+        """Load a saved sweep result (refused if written by an incompatible rotorlab version;
+        see :func:`rotorlab.core.result.check_saved_version`)."""
         import xarray as xr
+
+        from rotorlab.core.result import check_saved_version
 
         with xr.open_dataset(path, engine=netcdf_engine()) as ds_in:
             ds = ds_in.load()
+        if check_version:
+            check_saved_version(ds.attrs.get("rotorlab_version"),
+                                f"The sweep result file '{path}'")
         for name in list(ds.data_vars):
             if name.endswith("__re") and name[:-4] + "__im" in ds:
                 ds[name[:-4]] = ds[name] + 1j * ds[name[:-4] + "__im"]

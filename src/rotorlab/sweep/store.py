@@ -239,6 +239,11 @@ class SweepStore:
                                          "choose another output directory."))
         if mf.is_file():
             old = json.loads(mf.read_text(encoding="utf-8"))
+            if resume:  # finished points of an incompatible rotorlab are not reused
+                from rotorlab.core.result import check_saved_version
+
+                check_saved_version(old.get("rotorlab_version"), f"The sweep store '{path}' "
+                                    "(to resume; --no-resume starts over)")
             if not resume:
                 shutil.rmtree(path / "batches", ignore_errors=True)
             elif old.get("fingerprint") != fp and not force:
@@ -251,8 +256,11 @@ class SweepStore:
                     "the new grid."))
         path.mkdir(parents=True, exist_ok=True)
         (path / "batches").mkdir(exist_ok=True)
+        from rotorlab import __version__
+
         manifest = {
-            "format": STORE_FORMAT, "fingerprint": fp, "parts": parts, "function": function,
+            "format": STORE_FORMAT, "rotorlab_version": __version__, "fingerprint": fp,
+            "parts": parts, "function": function,
             "grid": grid.to_dict(), "base": base,
             "created": datetime.now(UTC).isoformat(timespec="seconds"),
         }
