@@ -73,6 +73,7 @@ app = typer.Typer(
 COMMAND_MODULES = [
     "rotorlab.cli.modal",
     "rotorlab.cli.runup",
+    "rotorlab.cli.unbalance",
     "rotorlab.cli.sweep",
     "rotorlab.cli.lobes",
     "rotorlab.cli.rub",

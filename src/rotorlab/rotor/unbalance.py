@@ -158,7 +158,9 @@ class UnbalanceResult(Result):
     def summary(self) -> dict[str, Any]:
         d = self.data
         s = d["speed_hz"].values
-        stations = [str(x) for x in d["station"].values]
+        stations = [str(x) for x in d["station"].values
+                    if not (str(x).startswith("n") and str(x)[1:].isdigit())] \
+            or [str(x) for x in d["station"].values]
         maxima = {st: {"max_major_m": float(np.max(d["major"].sel(station=st).values)),
                        "at_speed_hz": float(s[int(np.argmax(d["major"].sel(station=st).values))])}
                   for st in stations}
@@ -168,7 +170,7 @@ class UnbalanceResult(Result):
             "probe": d.attrs.get("probe"),
             "operating_range_hz": list(np.atleast_1d(d.attrs.get("operating_range_hz", []))),
             "unbalances": d.attrs.get("unbalances", []),
-            "peaks": self.peaks(), "max_response": maxima,
+            "peaks": self.peaks(), "max_response": maxima,  # named stations (not n<i>)
             "amplitude": "major semi-axis of the orbit, 0-peak (m)",
         })
 
