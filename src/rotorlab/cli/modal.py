@@ -189,10 +189,12 @@ def run_modal_study(config: Path, out: Path, *, ross: bool = False,
     rep = Report(f"Modal analysis: {spec.name}")
     rep.section("Model", f"{model.n_dof} DOFs, {len(model.meta['node_z'])} nodes, shaft length "
                 f"{spec.length:.4g} m, total mass {model.meta['total_mass']:.4g} kg.")
-    rep.table([{"mode": i + 1, "frequency_hz": float(f)} for i, f in enumerate(fn)])
+    planes = summary["modal"]["mode_planes"]
+    rep.table([{"mode": i + 1, "frequency_hz": float(f), "plane": pl}
+               for i, (f, pl) in enumerate(zip(fn, planes, strict=True))])
     for note in summary["notes"]:
         rep.text(f"Note: {note}")
-    rep.figure(mres.plot().figure, "Undamped mode shapes (vertical plane)")
+    rep.figure(mres.plot().figure, "Undamped mode shapes (each in its plane)")
     rep.section("Campbell diagram", "Damped natural frequencies versus spin speed; forward "
                 "whirl red, backward blue; circles mark critical speeds.")
     rep.table(summary["campbell"]["critical_speeds"] or [{"critical": "none in range"}])
@@ -226,7 +228,7 @@ def register(app: typer.Typer) -> None:
             summary = run_modal_study(config, out, ross=ross, speeds=speeds)
         for note in summary["notes"]:
             typer.echo(f"warning: {note}", err=True)
-        echo_summary(summary["modal"], ["natural_frequencies_hz"])
+        echo_summary(summary["modal"], ["natural_frequencies_hz", "mode_planes"])
         crit = [c["speed_hz"] for c in summary["campbell"]["critical_speeds"]]
         typer.echo(f"critical_speeds_hz: {crit}")
         typer.echo(f"wrote {out}")

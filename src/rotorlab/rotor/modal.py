@@ -67,6 +67,21 @@ def planes_uncoupled(model: LinearRotorModel, tol: float = 1e-12) -> bool:
     return True
 
 
+def planes_identical(model: LinearRotorModel, tol: float = 1e-12) -> bool:
+    """True if the planes are uncoupled and the u-plane ``M``, ``K`` equal the v-plane ones
+    (an isotropic rotor: each undamped frequency appears once per plane)."""
+    if not planes_uncoupled(model, tol):
+        return False
+    iu, iv = plane_indices(model, "u"), plane_indices(model, "v")
+    if len(iu) != len(iv):
+        return False
+    for A in (model.M, model.K):
+        scale = np.max(np.abs(A)) or 1.0
+        if np.max(np.abs(A[np.ix_(iu, iu)] - A[np.ix_(iv, iv)]), initial=0.0) > tol * scale:
+            return False
+    return True
+
+
 def mac(phi_a: np.ndarray, phi_b: np.ndarray) -> np.ndarray:
     """Modal assurance criterion between two sets of mode shapes.
 
@@ -302,8 +317,11 @@ class ModalResult(Result):
             "plane": d.attrs.get("plane", "both"),
             "speed_hz": float(d.attrs.get("speed_hz", 0.0)),
             "natural_frequencies_hz": np.round(d["freq_hz"].values, 4),
+            "mode_planes": [str(x) for x in d["mode_plane"].values] if "mode_plane" in d else
+            [d.attrs.get("plane", "v")] * d.sizes["mode"],
             "damped_frequencies_hz": np.round(d["damped_freq_hz"].values, 4),
             "damping_ratios": np.round(d["damping_ratio"].values, 6),
+            "damped_whirl": [str(x) for x in d["whirl"].values] if "whirl" in d else [],
         })
 
     def plot(self, ax=None, n_modes: int | None = None):
@@ -316,10 +334,12 @@ class ModalResult(Result):
         z = d["node_z_m"].values
         nm = d.sizes["mode"] if n_modes is None else min(n_modes, d.sizes["mode"])
         comp = "shape_v" if d.attrs.get("plane", "v") != "u" else "shape_u"
+        planes = [str(x) for x in d["mode_plane"].values] if "mode_plane" in d else [comp[-1]] * nm
         for r in range(nm):
-            s = d[comp].values[r]
+            pl = planes[r] if planes[r] in ("u", "v") else comp[-1]
+            s = d[f"shape_{pl}"].values[r]
             peak = np.max(np.abs(s)) or 1.0
-            ax.plot(z, s / peak, marker=".", label=f"{d['freq_hz'].values[r]:.1f} Hz")
+            ax.plot(z, s / peak, marker=".", label=f"{d['freq_hz'].values[r]:.1f} Hz ({planes[r]})")
         groups: dict[float, list[str]] = {}
         for name, zz in zip(_attr_list(d, "station_names"), _attr_list(d, "station_z"), strict=False):
             groups.setdefault(round(float(zz), 9), []).append(str(name))
@@ -328,7 +348,7 @@ class ModalResult(Result):
             ax.text(zz, 1.05, "/".join(names), rotation=90, fontsize=7, va="bottom", ha="center")
         ax.axhline(0, color="k", lw=0.5)
         ax.set_xlabel("axial position (m)")
-        ax.set_ylabel(f"normalised {comp[-1]} deflection (-)")
+        ax.set_ylabel("normalised deflection in the mode's plane (-)")
         ax.set_title("Undamped mode shapes")
         ax.legend(fontsize=8)
         return ax
@@ -360,34 +380,67 @@ def modal_analysis(model: LinearRotorModel, n_modes: int = 6, omega: float = 0.0
         analysis keeps ``2 n_modes`` (forward and backward, or both planes).
     omega : float
         Spin speed for the damped analysis (rad/s).
-    plane : {"auto", "u", "v", None}
-        ``"auto"``: the vertical plane if the planes are uncoupled, else the full model.
+    plane : {"auto", "u", "v", "both", None}
+        ``"auto"``: the vertical plane if the two planes are uncoupled and identical
+        (isotropic: each frequency once), both planes solved separately if uncoupled but
+        different (anisotropic bearings: ``n_modes`` per plane, labelled ``u``/``v``), else
+        the full model (coupled planes, labelled by the plane holding most of the shape, or
+        ``uv`` if neither holds 90 %).
 
     Returns
     -------
     ModalResult
+        ``mode_plane`` (mode) labels each undamped mode's plane; ``whirl`` (damped_mode) each
+        damped mode's whirl at ``omega`` (``forward``, ``backward`` or ``planar``, from the
+        orbit of its eigenvector, :func:`rotorlab.rotor.campbell.whirl_directions`).
     """
     import xarray as xr
 
     if plane == "auto":
-        plane = "v" if planes_uncoupled(model) else None
-    n_avail = len(plane_indices(model, plane)) if plane else model.n_dof
+        if planes_identical(model):
+            plane = "v"
+        elif planes_uncoupled(model):
+            plane = "both"
+        else:
+            plane = None
     from rotorlab.core import budget
 
     budget.check(budget.eigen_solves(f"The modal analysis of '{model.name}' ({model.n_dof} DOFs)",
                                      2 * model.n_dof, 2, "use fewer shaft elements "
                                      "(n_elements) or a reduced model."))
-    freqs, shapes, _ = undamped_modes(model, min(n_modes, n_avail), plane=plane)
-    lam, _ = damped_modes(model, omega, 2 * n_modes)
+    if plane == "both":
+        parts = []
+        for pl in _PLANES:
+            n_pl = len(plane_indices(model, pl))
+            f_pl, s_pl, _ = undamped_modes(model, min(n_modes, n_pl), plane=pl)
+            parts += [(f, s_pl[:, i], pl) for i, f in enumerate(f_pl)]
+        parts.sort(key=lambda t: t[0])
+        freqs = np.array([t[0] for t in parts])
+        shapes = np.column_stack([t[1] for t in parts])
+        planes = [t[2] for t in parts]
+        n_damped = 2 * n_modes
+    else:
+        n_avail = len(plane_indices(model, plane)) if plane else model.n_dof
+        freqs, shapes, _ = undamped_modes(model, min(n_modes, n_avail), plane=plane)
+        planes = [plane] * len(freqs) if plane else _shape_planes(model, shapes)
+        n_damped = 2 * n_modes
+    lam, vecs = damped_modes(model, omega, n_damped)
+    from rotorlab.rotor.campbell import whirl_directions
+
+    w, _, _ = whirl_directions(model, lam, vecs)
+    whirl = np.array([{1: "forward", -1: "backward"}.get(int(x), "planar") for x in w])
     nm = len(freqs)
     coords: dict[str, Any] = {"mode": np.arange(1, nm + 1), "dof": list(model.dofs),
                               "damped_mode": np.arange(1, len(lam) + 1)}
     data_vars: dict[str, Any] = {
-        "freq_hz": ("mode", freqs),
-        "shape": (("mode", "dof"), shapes.T),
-        "damped_freq_hz": ("damped_mode", lam.imag / (2 * np.pi)),
-        "damping_ratio": ("damped_mode", damping_ratio(lam)),
-        "eigenvalue": ("damped_mode", lam),
+        "freq_hz": ("mode", freqs, {"units": "Hz"}),
+        "mode_plane": ("mode", np.array(planes, dtype=str)),
+        "shape": (("mode", "dof"), shapes.T, {"units": "1/sqrt(kg)",
+                                              "normalisation": "phi^T M phi = 1"}),
+        "damped_freq_hz": ("damped_mode", lam.imag / (2 * np.pi), {"units": "Hz"}),
+        "damping_ratio": ("damped_mode", damping_ratio(lam), {"units": "1"}),
+        "eigenvalue": ("damped_mode", lam, {"units": "1/s"}),
+        "whirl": ("damped_mode", whirl),
     }
     attrs: dict[str, Any] = {"model": model.name, "plane": plane or "both",
                              "speed_hz": omega / (2 * np.pi)}
@@ -410,6 +463,19 @@ def modal_analysis(model: LinearRotorModel, n_modes: int = 6, omega: float = 0.0
         attrs["station_z"] = list(range(len(st)))
     ds = xr.Dataset(data_vars, coords=coords, attrs=attrs)
     return ModalResult(ds)
+
+
+def _shape_planes(model: LinearRotorModel, shapes: np.ndarray) -> list[str]:
+    """Plane label of each (full-model) mode shape: the plane with >= 90 % of its squared
+    norm, else ``"uv"``."""
+    iu, iv = plane_indices(model, "u"), plane_indices(model, "v")
+    out = []
+    for r in range(shapes.shape[1]):
+        eu = float(np.sum(shapes[iu, r] ** 2))
+        ev = float(np.sum(shapes[iv, r] ** 2))
+        tot = eu + ev or 1.0
+        out.append("u" if eu / tot >= 0.9 else "v" if ev / tot >= 0.9 else "uv")
+    return out
 
 
 def validate_sweep_config(config: dict) -> None:
