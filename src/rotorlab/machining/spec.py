@@ -34,6 +34,9 @@ __all__ = [
     "OvalitySpec",
     "EccentricitySpec",
     "MillingSpec",
+    "ModeSpec",
+    "ModalProcessSpec",
+    "FrfProcessSpec",
     "SweepSpec",
     "LobesSpec",
     "DiscretizationWarning",
@@ -45,7 +48,7 @@ NonNeg = Field(ge=0)
 Ratio = Field(ge=0, lt=1)
 
 #: Stability methods understood by :mod:`rotorlab.stability` (see ``rotorlab lobes --help``).
-METHODS = ("semi0", "semi1", "full", "spectral", "tlusty")
+METHODS = ("semi0", "semi1", "full", "spectral", "tlusty", "zoa")
 
 
 class DiscretizationWarning(UserWarning):
@@ -407,6 +410,129 @@ class MillingSpec(Spec):
         return self
 
 
+class ModeSpec(Spec):
+    """One structural mode seen at the cutting point, acting in one direction.
+
+    Parameters
+    ----------
+    direction : {"x", "y"}
+        Cutting direction the mode moves in (turning/boring: "x" only, the chip-thickness
+        direction; milling: x feed, y normal).
+    frequency_hz : float
+        Natural frequency (Hz).
+    damping_ratio : float
+        Modal damping ratio (-).
+    modal_mass, stiffness : float
+        Modal mass (kg) or modal stiffness (N/m) at the cutting point; give one of them.
+    """
+
+    direction: Literal["x", "y"] = "x"
+    frequency_hz: Annotated[float, Unit("Hz"), Positive]
+    damping_ratio: Annotated[float, Ratio]
+    modal_mass: Annotated[float, Unit("kg"), Positive] | None = None
+    stiffness: Annotated[float, Unit("N/m"), Positive] | None = None
+
+    @model_validator(mode="after")
+    def _one_of(self):
+        if (self.modal_mass is None) == (self.stiffness is None):
+            raise ParameterError(message("A mode's 'modal_mass' / 'stiffness'", "exactly one of them",
+                                         {"modal_mass": self.modal_mass, "stiffness": self.stiffness},
+                                         "give modal_mass (kg) or stiffness (N/m)."))
+        return self
+
+    @property
+    def mass(self) -> float:
+        """Modal mass (kg)."""
+        if self.modal_mass is not None:
+            return self.modal_mass
+        return self.stiffness / (2.0 * math.pi * self.frequency_hz) ** 2
+
+
+class _CutFields(Spec):
+    """Cutting parameters shared by the structure-described processes (modal, FRF)."""
+
+    operation: Literal["turning", "boring", "milling"] = "turning"
+    kf: Annotated[float, Unit("N/m^2"), Positive] = 1e9
+    orientation: Annotated[float, Field(gt=0, le=1)] = 1.0
+    n_teeth: Annotated[int, Field(ge=1, le=40)] = 2
+    mode: Literal["up", "down"] = "down"
+    radial_immersion: Annotated[float, Field(gt=0, le=1)] = 0.05
+    kt: Annotated[float, Unit("N/m^2"), Positive] = 6e8
+    kn: Annotated[float, Unit("N/m^2"), NonNeg] = 2e8
+
+    @property
+    def n_dir(self) -> int:
+        """Cutting directions: 1 (turning, boring) or 2 (milling)."""
+        return 2 if self.operation == "milling" else 1
+
+
+class ModalProcessSpec(_CutFields):
+    """A machining process on a general modal structure (any number of modes per direction).
+
+    Turning and boring (``operation = "turning" | "boring"``): orthogonal cutting in the
+    chip-thickness direction x, ``m x'' + c x' + k x = u Kf w (x(t - tau) - x(t))`` per mode
+    (Tlusty & Polacek 1963; ``u`` = ``orientation``, the directional factor); one delay
+    ``60/n``. Milling: straight-fluted end milling in x/y with ``n_teeth``, ``mode``,
+    ``radial_immersion``, ``kt``, ``kn`` (Insperger & Stepan 2004). Modes are uncoupled,
+    each acting in its ``direction`` (mass-normalised shape ``1/sqrt(m)``).
+
+    Parameters
+    ----------
+    operation : {"turning", "boring", "milling"}
+    modes : list of ModeSpec
+        At least one mode; turning/boring: direction "x" only.
+    kf : float
+        Cutting force coefficient in the chip-thickness direction (N/m^2), turning/boring.
+    orientation : float
+        Directional orientation factor (-) in (0, 1] of the turning force, default 1.
+    n_teeth, mode, radial_immersion, kt, kn
+        Milling (teeth, "up"/"down", a/D (-), N/m^2, N/m^2).
+
+    Examples
+    --------
+    >>> p = ModalProcessSpec(modes=[{"frequency_hz": 100.0, "damping_ratio": 0.05, "stiffness": 1e6}])
+    >>> round(p.modes[0].mass, 4)
+    2.533
+    """
+
+    process: Literal["modal"] = "modal"
+    modes: list[ModeSpec]
+
+    @model_validator(mode="after")
+    def _modes(self):
+        if not self.modes:
+            raise ParameterError(message("The field 'modes'", "at least one [[lobes.process.modes]] table",
+                                         "none", "add a mode with frequency_hz, damping_ratio and stiffness."))
+        if self.operation != "milling" and any(m.direction != "x" for m in self.modes):
+            raise ParameterError(message(f"The mode directions of {self.operation}", "\"x\" only (the "
+                                         "chip-thickness direction)", [m.direction for m in self.modes],
+                                         "use operation = \"milling\" for x/y modes."))
+        return self
+
+
+class FrfProcessSpec(_CutFields):
+    """A machining process on a measured tap-test FRF (CSV with units or UFF 58).
+
+    Parameters
+    ----------
+    file : str
+        The FRF file (:func:`rotorlab.stability.frf_io.read_frf`); relative paths are taken
+        from the config file's folder. Turning/boring: one direction (x); milling: x and y.
+    model : {"direct", "fit"}
+        "direct": lobes straight from the measured FRF (zeroth-order frequency-domain
+        solution, method "zoa"); "fit": a modal model fitted to the FRF (fit quality in the
+        summary), then any method.
+    n_modes : int, optional
+        Modes per direction of the fit (default: the clear peaks).
+    (cutting parameters as :class:`ModalProcessSpec`)
+    """
+
+    process: Literal["frf"] = "frf"
+    file: str
+    model: Literal["direct", "fit"] = "direct"
+    n_modes: Annotated[int, Field(ge=1, le=20)] | None = None
+
+
 class SweepSpec(Spec):
     """A second parameter swept over (one lobe diagram per value).
 
@@ -448,18 +574,51 @@ class LobesSpec(Spec):
         Second parameter.
     """
 
-    process: Annotated[TurningSpec | BoringSpec | MillingSpec, Field(discriminator="process")]
+    process: Annotated[TurningSpec | BoringSpec | MillingSpec | ModalProcessSpec | FrfProcessSpec,
+                       Field(discriminator="process")]
     speed_min_rpm: Annotated[float, Unit("rpm")] = 400.0
     speed_max_rpm: Annotated[float, Unit("rpm")] = 2400.0
     n_speeds: Annotated[int, Field(ge=2, le=5000)] = 200
+    speeds_rpm: Annotated[list[float], Unit("rpm")] | None = None
     depth_max: Annotated[float, Unit("m"), Positive] = 5e-3
-    method: Literal["semi0", "semi1", "full", "spectral", "tlusty"] = "spectral"
+    method: Literal["semi0", "semi1", "full", "spectral", "tlusty", "zoa"] = "spectral"
     resolution: Annotated[int, Field(ge=2, le=2000)] | None = None
     accuracy: Annotated[float, Field(gt=0, lt=1)] = 0.02
+    tolerance: Annotated[float, Field(gt=0, lt=1)] = 0.005
+    pocket_depth: Annotated[float, Unit("m"), Positive] | None = None
     sweep: SweepSpec | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _tolerance_first(cls, data):
+        """A tolerance <= 0 is one clear error (before the other fields are checked)."""
+        if isinstance(data, dict) and "tolerance" in data:
+            t = data["tolerance"]
+            if isinstance(t, (int, float)) and not isinstance(t, bool) and not (0 < t < 1):
+                raise ParameterError(message("The field 'tolerance'", "a relative error in (0, 1), e.g. "
+                                             "0.005 for 0.5 % of the depth", t,
+                                             "give tolerance = 0.005 (or larger for a faster draft)."))
+        return data
+
+    def speeds(self):
+        """The speeds (rpm) of the diagram: ``speeds_rpm`` (sorted) or the even grid."""
+        import numpy as np
+
+        if self.speeds_rpm is not None:
+            return np.unique(np.asarray(self.speeds_rpm, float))
+        return np.linspace(self.speed_min_rpm, self.speed_max_rpm, self.n_speeds)
 
     @model_validator(mode="after")
     def _ranges(self):
+        if self.speeds_rpm is not None:
+            sp = self.speeds_rpm
+            bad = [v for v in sp if not (math.isfinite(v) and v > 0)]
+            if not sp or bad or len(sp) > 100000:
+                raise ParameterError(message("The field 'speeds_rpm'", "1 to 100000 spindle speeds > 0 (rpm)",
+                                             bad[:5] if bad else f"{len(sp)} speeds",
+                                             "give positive speeds, e.g. speeds_rpm = [8000, 8500, 12000]."))
+            object.__setattr__(self, "speed_min_rpm", float(min(sp)))
+            object.__setattr__(self, "speed_max_rpm", float(max(sp)) if max(sp) > min(sp) else float(min(sp)) * (1 + 1e-9))
         if not (self.speed_min_rpm > 0 and self.speed_max_rpm > 0):
             raise ParameterError(message("The speed range 'speed_min_rpm'..'speed_max_rpm'",
                                          "two numbers > 0 (rpm): a zero or negative speed has no delay",
@@ -477,6 +636,11 @@ class LobesSpec(Spec):
                 raise ParameterError(message("The field 'sweep.parameter'",
                                              f"a field of the {type(self.process).__name__}",
                                              self.sweep.parameter, f"name a process field.{hint}"))
+        if isinstance(self.process, FrfProcessSpec) and self.process.model == "direct" \
+                and self.method not in ("zoa", "tlusty"):
+            object.__setattr__(self, "method", "zoa")
+        if self.method == "tlusty" and isinstance(self.process, (ModalProcessSpec, FrfProcessSpec)):
+            object.__setattr__(self, "method", "zoa")
         est = self.resolution_estimate()
         if est["relative_error"] > self.accuracy:
             warnings.warn(
@@ -494,8 +658,12 @@ class LobesSpec(Spec):
         The delay ``tau`` at the lowest speed holds ``f tau`` vibration periods of the highest
         natural frequency ``f``; with ``m`` steps per delay the step is ``h = tau/m``. Semi- and
         full-discretization boundaries converge like ``(omega h)^p`` (p = 2 for first order,
-        Insperger & Stepan 2004), so we estimate ``err ~ (omega h)^p / 12``; for the spectral
-        and Tlusty methods the estimate is 0 (spectral convergence / exact).
+        Insperger & Stepan 2004), so we estimate ``err ~ (omega h)^p / 12``. The spectral
+        method is error-controlled at run time: the estimate is the requested ``tolerance``
+        (each boundary's own a-posteriori estimate is in the result, ``error_estimate``).
+        "tlusty"/"zoa" are exact for constant coefficients up to the frequency grid (1e-4
+        quoted); "zoa" on milling is the zeroth-order approximation, whose model error (no
+        flip lobes at low immersion) is not estimated here.
 
         Returns
         -------
@@ -506,9 +674,12 @@ class LobesSpec(Spec):
         tau = _delay_at(self.process, self.speed_min_rpm)
         m = 40 if self.resolution is None else self.resolution
         steps = m / max(f * tau, 1e-300)
-        if self.method in ("spectral", "tlusty"):
-            return {"frequency_hz": f, "steps_per_period": steps, "relative_error": 0.0,
-                    "resolution_needed": m}
+        if self.method == "spectral":
+            return {"frequency_hz": f, "steps_per_period": steps, "relative_error": self.tolerance,
+                    "resolution_needed": m, "controlled": True}
+        if self.method in ("tlusty", "zoa"):
+            return {"frequency_hz": f, "steps_per_period": steps, "relative_error": 1e-4,
+                    "resolution_needed": m, "controlled": False}
         p = 1 if self.method == "semi0" else 2
         wh = 2 * math.pi / steps
         err = wh**p / 12.0
@@ -521,6 +692,10 @@ def _highest_frequency_hz(proc) -> float:
     """A cheap estimate of the governing natural frequency (Hz), for the resolution check."""
     if isinstance(proc, MillingSpec):
         return max(proc.frequency_hz, proc.frequency_y_hz or proc.frequency_hz)
+    if isinstance(proc, ModalProcessSpec):
+        return max(m.frequency_hz for m in proc.modes)
+    if isinstance(proc, FrfProcessSpec):
+        return 1.0                     # read from the file at run time
     if isinstance(proc, BoringSpec):
         if proc.frequency_hz is not None:
             return proc.frequency_hz
@@ -541,6 +716,8 @@ def _highest_frequency_hz(proc) -> float:
 def _delay_at(proc, speed_rpm: float) -> float:
     """Longest delay (s) at ``speed_rpm``."""
     rev = 60.0 / speed_rpm
+    if isinstance(proc, (ModalProcessSpec, FrfProcessSpec)):
+        return rev / proc.n_teeth if proc.operation == "milling" else rev
     if isinstance(proc, MillingSpec):
         if proc.pitch_deg is not None:
             return rev * max(proc.pitch_deg) / 360.0
