@@ -66,7 +66,7 @@ def test_chatter_frequency_in_floquet_family():
     r = simulate_milling(SPEC, n, w, feed_per_tooth_m=0.0, duration_s=1.0, contact="linear",
                          initial_state=(1e-6, 0.0, 0.0, 0.0))
     fs = 1.0 / r.data.attrs["dt_s"]
-    f = dominant_chatter_frequency(r.data["x"].values[r.steady], fs, n / 60.0, fmax=1000.0)
+    f = dominant_chatter_frequency(r.data["x"].values[r.steady], fs, n / 60.0, fmax_hz=1000.0)
     assert f == pytest.approx(nearest_member(f, lab["chatter_frequencies_hz"]), abs=2.0)
 
 

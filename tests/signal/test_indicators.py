@@ -96,3 +96,20 @@ def test_images_shapes_and_ranges():
         stft_image(np.ones(100), FS, size=3)
     with pytest.raises(SignalError):
         hht(np.full(100, np.nan), FS)
+
+
+def test_fmax_renamed_to_fmax_hz_with_deprecation():
+    # Reference: the same call with the new name (identical result), and the documented refusal of both.
+    import warnings
+
+    t = np.arange(0, 2, 1e-3)
+    x = np.sin(2 * np.pi * 50 * t) + 0.3 * np.sin(2 * np.pi * 137 * t)
+    new = dominant_chatter_frequency(x, 1000.0, 50.0, fmax_hz=200.0)
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        old = dominant_chatter_frequency(x, 1000.0, 50.0, fmax=200.0)
+        img_old = stft_image(x, 1000.0, size=16, fmax=300.0)
+    assert old == new and any(issubclass(i.category, DeprecationWarning) for i in w)
+    assert np.array_equal(img_old, stft_image(x, 1000.0, size=16, fmax_hz=300.0))
+    with pytest.raises(ParameterError, match="given once"):
+        stft_image(x, 1000.0, size=16, fmax=300.0, fmax_hz=300.0)

@@ -56,7 +56,7 @@ def _chatter_freq(sim):
 
     fs = 1.0 / sim.data.attrs["dt_s"]
     return dominant_chatter_frequency(sim.data["x"].values[sim.steady], fs,
-                                      1.0 / sim.data.attrs["tooth_period_s"], fmax=1000.0)
+                                      1.0 / sim.data.attrs["tooth_period_s"], fmax_hz=1000.0)
 
 
 # -- sections ------------------------------------------------------------------------------------
@@ -225,7 +225,7 @@ def _indicators(rows, rep, out, summary, quick):
         h.plot(ax=a)
         a.set_ylim(0, 400)
         a.set_title(f"{n:.0f} rpm ({NAMES[floquet_label(spec, n, 4e-3)['label']]})", fontsize=8)
-        img = stft_image(x, 2000.0, size=128, fmax=500.0)
+        img = stft_image(x, 2000.0, size=128, fmax_hz=500.0)
         b = ax_s.ravel()[k]
         b.imshow(img, origin="lower", aspect="auto", extent=(0.6, 2.0, 0, 500))
         b.set_title(f"{n:.0f} rpm", fontsize=8)
@@ -296,116 +296,101 @@ def _indicators(rows, rep, out, summary, quick):
         "period-two reading is not reproduced by eq 9.14 with these parameters."))
 
 
+def _ci(r, key="binary"):
+    v = r["binary_accuracy"] if key == "binary" else r["accuracy"]
+    lo, hi = r["binary_ci"] if key == "binary" else r["ci"]
+    return f"{100 * v:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]"
+
+
 def _cnn(rows, rep, out, summary, quick):
+    """Detection: signal-class labels, blocked folds, independent jittered set, baselines vs CNN."""
     import matplotlib.pyplot as plt
 
-    from rotorlab.machining.milling_sim import LABELS
     from rotorlab.ml.chatter_dataset import (
         THESIS_DEPTHS_M,
         THESIS_SPEEDS_RPM,
-        dataset_arrays,
+        independent_points,
         simulate_dataset,
     )
+    from rotorlab.ml.evaluation import evaluate
 
     depths = THESIS_DEPTHS_M[::2] if quick else THESIS_DEPTHS_M
     speeds = THESIS_SPEEDS_RPM[::2] if quick else THESIS_SPEEDS_RPM
     t0 = time.perf_counter()
-    ds = simulate_dataset(depths, speeds, size=32 if quick else 64, random_state=0,
-                          store_dir=out / "chapter9_dataset_store", workers=2)
+    train = simulate_dataset(depths, speeds, size=32, random_state=0, workers=2, floquet=False)
     t_data = time.perf_counter() - t0
-    y_all = dataset_arrays(ds, "locus")[1]
-    verdict = np.asarray(ds["verdict"].values, int).reshape(-1)
-    counts = np.bincount(y_all, minlength=3)
-    summary["dataset"] = {"n_points": int(y_all.size), "class_counts": dict(zip(LABELS, counts.tolist(), strict=True)),
-                          "simulated_verdict_agrees_with_floquet": float(np.mean(verdict == y_all)),
-                          "wall_s": t_data}
-    rows.append(ValidationRow(
-        "Figure 9.18", "training grid: points and Floquet classes (stable / period doubling / Hopf)",
-        "12 x 20 = 240 points, 3 classes", f"{y_all.size} points: {counts[0]} / {counts[1]} / {counts[2]}; "
-        f"simulated once-per-rev verdict = Floquet class for {100 * np.mean(verdict == y_all):.0f} %",
-        "same grid", "qualitative" if quick else ("agrees" if y_all.size == 240 else "differs"),
-        "Quick run: 6 x 10 grid." if quick else
-        "Classes are unbalanced (the thesis's tables hold about 100 per class, so it must have augmented "
-        "or chosen points); near-boundary points (|mu| ~ 1) look alike for 2 s."))
-    try:
-        from rotorlab.ml.cnn import ChatterCNN, confusion_matrix, require_torch
+    t0 = time.perf_counter()
+    from rotorlab.machining.milling_sim import LABELS, floquet_label
 
-        require_torch()
-    except Exception:  # noqa: BLE001 - torch is optional
-        for kind in ("stft", "locus"):
-            rows.append(ValidationRow("Table 9.1" if kind == "stft" else "Table 9.2",
-                                      f"CNN overall accuracy, {kind} images, 20 dB", THESIS_CNN[kind],
-                                      "not run: torch not installed", "-", "qualitative",
-                                      'install the optional extra: pip install -c constraints.txt -e ".[ml]"'))
-        return
-    rng = np.random.default_rng(0)
-    k_folds = 4
-    fold = np.zeros(y_all.size, int)
-    for c in range(3):  # stratified folds by grid point: every point is held out once
-        idx = rng.permutation(np.flatnonzero(y_all == c))
-        fold[idx] = np.arange(idx.size) % k_folds
-    run_folds = [0] if quick else list(range(k_folds))
-    modulus = np.asarray(ds["modulus"].values, float).reshape(-1)
-    far = np.abs(modulus - 1.0) > 0.02
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-    acc = {}
-    for ax, kind in zip(axes, ("stft", "locus"), strict=True):
-        X, y, _, _ = dataset_arrays(ds, kind)
-        pred = np.full(y.size, -1)
-        fold_acc, t_fit, train_acc = [], 0.0, []
-        for f in run_folds:
-            te = fold == f
-            t1 = time.perf_counter()
-            clf = ChatterCNN(epochs=12 if quick else 30, random_state=f).fit(X[~te], y[~te])
-            t_fit += time.perf_counter() - t1
-            pred[te] = clf.predict(X[te])
-            fold_acc.append(float(np.mean(pred[te] == y[te])))
-            train_acc.append(clf.score(X[~te], y[~te]))
-        held = pred >= 0
-        C = confusion_matrix(y[held], pred[held], [0, 1, 2])
-        a = float(np.mean(pred[held] == y[held]))
-        a_far = float(np.mean(pred[held & far] == y[held & far])) if np.any(held & far) else float("nan")
-        recall = [float(C[i, i] / C[i].sum()) if C[i].sum() else float("nan") for i in range(3)]
-        acc[kind] = {"test_accuracy": a, "fold_accuracy": fold_acc, "train_accuracy": float(np.mean(train_acc)),
-                     "recall": recall, "confusion": C.tolist(), "fit_s": t_fit, "n_test": int(held.sum()),
-                     "accuracy_away_from_boundary": a_far, "n_away": int(np.sum(held & far))}
-        ax.imshow(C, cmap="Blues")
-        for i in range(3):
-            for j in range(3):
-                ax.text(j, i, str(C[i, j]), ha="center", va="center")
-        ax.set_xticks(range(3), [NAMES[v] for v in LABELS], fontsize=7)
-        ax.set_yticks(range(3), [NAMES[v] for v in LABELS], fontsize=7)
-        ax.set_xlabel("predicted")
-        ax.set_ylabel("Floquet class")
-        ax.set_title(f"{kind}: held-out accuracy {100 * a:.1f} %", fontsize=9)
-    rep.figure(fig, "Tables 9.1 / 9.2 counterpart: confusion matrices of the held-out predictions "
-               f"({'one fold' if quick else f'{k_folds}-fold stratified cross-validation'}, 20 dB SNR).",
+    train["floquet"] = ("point",), np.array([LABELS.index(floquet_label(_spec(), s, d)["label"]) for s, d in
+                                             zip(train["speed_rpm"].values, train["depth_m"].values, strict=True)], float)
+    t_floq = time.perf_counter() - t0
+    ind = simulate_dataset(points=independent_points(40 if quick else 120, random_state=1), size=32, workers=2)
+    names = ("threshold_spread", "threshold_coherent", "boosting", "cnn_locus") + (() if quick else ("cnn_stft",))
+    ev = evaluate(train, ind, classifiers=names, speed_blocks=5, depth_blocks=3 if quick else 4,
+                  cnn_epochs=8 if quick else 20)
+    ev.save(out / "chapter9_detection.nc")
+    s = ev.summary()
+    summary["detection"] = s
+    summary["dataset"] = {"n_points": int(train.sizes["point"]), "wall_s_images_features_labels": t_data,
+                          "wall_s_floquet_labels": t_floq}
+    d = s["data"]["train"]
+    di = s["data"]["independent"]
+    rows.append(ValidationRow(
+        "Figure 9.18", "training grid: points; signal classes (stable / period two / quasi-periodic) next to Floquet types",
+        "12 x 20 = 240 points, 3 classes",
+        f"{d['n_points']} points: signal {'/'.join(str(v) for v in d['signal_class_counts'].values())}, Floquet "
+        f"{'/'.join(str(v) for v in d['floquet_counts'].values())} (stable/PD/Hopf); stable-vs-chatter agreement "
+        f"{100 * d['signal_vs_floquet_stable_chatter_agreement']:.1f} %; Floquet-vs-signal confusion "
+        f"{d['floquet_vs_signal_confusion']}; independent set ({di['n_points']} jittered points): signal "
+        f"{'/'.join(str(v) for v in di['signal_class_counts'].values())}, agreement "
+        f"{100 * di['signal_vs_floquet_stable_chatter_agreement']:.1f} %", "same grid",
+        "qualitative" if quick else ("agrees" if d["n_points"] == 240 else "differs"),
+        "The classifiers learn the class the clean simulated signal shows (once-per-revolution section of the "
+        "last second: spread <= 0.02 or a decaying residual = stable; period-two ratio < 0.3 = period two; else "
+        "quasi-periodic). Deep in the unstable zone the saturated fly-over motion does not keep the type of the "
+        "linear multiplier (most Floquet 'PD' points are quasi-periodic in the signal)."))
+    sb, db, ii = s["schemes"]["speed_blocked"], s["schemes"]["depth_blocked"], s["schemes"]["independent"]
+    best = max(("threshold_spread", "threshold_coherent", "boosting"), key=lambda n: sb[n]["binary_accuracy"])
+    goal = all(x[best]["binary_accuracy"] >= 0.98 for x in (sb, ii))
+    rows.append(ValidationRow(
+        "Section 9.7 (goal of issue 10)", "stable vs chatter at 20 dB, speed-blocked folds / depth-blocked / independent "
+        "jittered set (95 % Wilson CI)", "99.8 % (abstract), 98.3 % (Table 9.2), split not stated",
+        "; ".join(f"{n}: {_ci(sb[n])} / {_ci(db[n])} / {_ci(ii[n])}" for n in names if n in sb),
+        ">= 98 % on speed-blocked folds and the independent set", "agrees" if goal else "differs",
+        f"Best non-deep classifier: {best}. Errors are points at the stability boundary (| |mu| - 1 | < 0.02 or a "
+        "clean spread below 0.1): slowly growing or decaying motion whose non-synchronous part is at the 20 dB noise "
+        "level in 1 s."))
+    if "boosting" in sb:
+        rows.append(ValidationRow(
+            "Tables 9.1 / 9.2", "chatter type (3 signal classes) accuracy, features + gradient boosting: speed-blocked / "
+            "depth-blocked / independent", "98.3 % (locus CNN)",
+            f"{_ci(sb['boosting'], '3')} / {_ci(db['boosting'], '3')} / {_ci(ii['boosting'], '3')}; period-two recall "
+            f"{sb['boosting']['recall']['period_two']['value']:.2f} (n={sb['boosting']['recall']['period_two']['n']}) "
+            "speed-blocked", "measured", "qualitative",
+            "Period-two chatter occupies one speed band of the grid: with that band held out no period-two example "
+            "is seen in training, so speed-blocked period-two recall is a genuine extrapolation test."))
+    for n, tab in (("cnn_locus", "Table 9.2"), ("cnn_stft", "Table 9.1")):
+        if n in sb:
+            r_sb, r_ii = sb[n], ii[n]
+            thesis = THESIS_CNN["locus" if n == "cnn_locus" else "stft"]
+            matched = sb["boosting"]["binary_accuracy"] >= r_sb["binary_accuracy"] - 0.01 if "boosting" in sb else False
+            rows.append(ValidationRow(
+                tab, f"{n}: 3-class and stable-vs-chatter accuracy, speed-blocked / independent, 20 dB", thesis,
+                f"3 classes {_ci(r_sb, '3')} / {_ci(r_ii, '3')}; binary {_ci(r_sb)} / {_ci(r_ii)}; max fit "
+                f"{s['fit_cpu_s'][n]['max']:.1f} CPU-s", "measured; baseline comparison", "qualitative",
+                ("A baseline (features + gradient boosting) matches or beats the CNN on stable vs chatter. "
+                 if matched else "") + "3-block CNN on 32 x 32 images, labels = signal classes."))
+    rows.append(ValidationRow(
+        "Section 9.7", "training time per fit (CPU s, max over folds)", "30-35 min (MATLAB, i7 laptop)",
+        ", ".join(f"{n}: {v['max']:.2f}" for n, v in s["fit_cpu_s"].items()), "<= 60 s",
+        "agrees" if all(v["max"] <= 60 for v in s["fit_cpu_s"].values()) else "differs", "time.process_time of fit()."))
+    fig, axes = plt.subplots(1, sum(1 for n in sb if "confusion" in sb[n]), figsize=(12, 3.4))
+    ev.plot(ax=axes, scheme="speed_blocked")
+    rep.figure(fig, "Confusion matrices (signal classes), speed-blocked folds, 20 dB SNR.",
                save_to=out / "chapter9_confusion.png")
     plt.close(fig)
-    split = "1 of 4 stratified folds" if quick else "4-fold stratified cross-validation, each point held out once"
-    for kind in ("stft", "locus"):
-        r = acc[kind]
-        thesis_acc = 80.0 if kind == "stft" else 98.3
-        rows.append(ValidationRow(
-            "Table 9.1" if kind == "stft" else "Table 9.2", f"CNN overall accuracy, {kind} images, 20 dB SNR",
-            THESIS_CNN[kind],
-            f"{100 * r['test_accuracy']:.1f} % on {r['n_test']} held-out points ({split}; folds "
-            f"{', '.join(f'{100 * v:.0f}' for v in r['fold_accuracy'])} %; train {100 * r['train_accuracy']:.0f} %; "
-            f"recall stable/PD/Hopf {', '.join(f'{100 * v:.0f}' for v in r['recall'])} %; "
-            f"{100 * r['accuracy_away_from_boundary']:.1f} % on the {r['n_away']} points with | |mu| - 1 | > 0.02)",
-            "within 10 points of the thesis", "agrees" if abs(100 * r["test_accuracy"] - thesis_acc) <= 10 else "differs",
-            "A 3-block CNN on 64 x 64 images (thesis: 5 blocks on 227 x 227); labels are Floquet classes, and "
-            "points within a few % of the boundary are not separable from 2 s of signal; period doubling "
-            "has only 13 points. The thesis does not say whether its accuracy is on held-out images (its "
-            "tables count 300-301 images for 240 points)."))
-    gap = 100 * (acc["locus"]["test_accuracy"] - acc["stft"]["test_accuracy"])
-    rows.append(ValidationRow(
-        "Tables 9.1 / 9.2, section 9.8", "tool-locus minus STFT accuracy (percentage points)",
-        "+18 (98.3 vs 80 %): the two-sensor locus is far more tolerant to noise",
-        f"{gap:+.1f}", "qualitative: locus clearly better (> +5)", "agrees" if gap > 5 else "differs",
-        "With the same network, grid and labels both images reach about the same accuracy; the errors are "
-        "the near-boundary and period-doubling points, which neither image separates in 2 s."))
-    summary["cnn"] = acc
+    rep.table(ev.table())
 
 
 def _regulation(rows, rep, out, summary, quick):

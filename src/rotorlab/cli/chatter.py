@@ -41,7 +41,7 @@ def _cut_figure(sim, xl, yl, tm, xm, fs, title):
     fig, ax = plt.subplots(1, 3, figsize=(13, 3.2), gridspec_kw={"width_ratios": [2.2, 1.2, 1.0]})
     sim.plot(ax=ax[0])
     fmax = min(fs / 2, 1000.0)
-    img = stft_image(xm, fs, size=96, fmax=fmax)
+    img = stft_image(xm, fs, size=96, fmax_hz=fmax)
     ax[1].imshow(img, origin="lower", aspect="auto", extent=(tm[0], tm[-1], 0, fmax))
     ax[1].set_xlabel("time (s)")
     ax[1].set_ylabel("frequency (Hz)")

@@ -95,7 +95,7 @@ def _indicators(sim, lab, xl, yl, xm, fs) -> dict:
 
     opr = once_per_rev_indicator(xl[::100], yl[::100], xl, yl)
     tooth_hz = 1.0 / float(sim.data.attrs["tooth_period_s"])
-    f_ch = dominant_chatter_frequency(xm, fs, tooth_hz, fmax=fs / 2)
+    f_ch = dominant_chatter_frequency(xm, fs, tooth_hz, fmax_hz=fs / 2)
     lo, hi = hht(xm, fs, max_imf=5).frequency_range()
     return {"once_per_rev_verdict": opr["verdict"], "once_per_rev_spread": opr["spread"],
             "period_two_ratio": opr["period_two_ratio"], "chatter_frequency_hz": f_ch,
@@ -185,8 +185,8 @@ def _split(y, fraction: float, rng) -> np.ndarray:
 
 def _cnn(cfg, workers: int) -> tuple[dict, np.ndarray]:
     """Simulate the grid, train on the stratified training part, score the held-out part."""
-    from rotorlab.machining.milling_sim import LABELS
     from rotorlab.ml.chatter_dataset import dataset_arrays, simulate_dataset
+    from rotorlab.ml.features import SIGNAL_CLASSES as LABELS
     from rotorlab.ml.cnn import ChatterCNN, confusion_matrix
 
     c, cut = cfg.cnn, cfg.cut
@@ -194,7 +194,7 @@ def _cnn(cfg, workers: int) -> tuple[dict, np.ndarray]:
     ds = simulate_dataset(c.depths, c.speeds_rpm, spec=cfg.milling, duration_s=cut.duration,
                           transient_s=c.transient, snr_db=cut.snr_db, size=c.size,
                           stft_fs_hz=cut.measurement_rate_hz, feed_per_tooth_m=cut.feed_per_tooth,
-                          random_state=c.random_state, workers=workers)
+                          random_state=c.random_state, workers=workers, floquet=False)
     X, y, sp, dp = dataset_arrays(ds, c.image)
     test = _split(y, c.test_fraction, np.random.default_rng(c.random_state))
     _log.info("training the CNN (%d images, %d epochs)...", int((~test).sum()), c.epochs)

@@ -425,6 +425,11 @@ class MillingRun:
                 "the point is unstable; use contact=\"fly_over\" for the bounded chatter amplitude."))
         self.k = k1
 
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(t, x, y)`` so far (s, m, m): views, without building a result (fast path)."""
+        n = self.k + 1
+        return self.t[:n], self.out[:n, 0], self.out[:n, 1]
+
     def result(self) -> MillingSimResult:
         """The simulated record so far as a :class:`MillingSimResult` (copies)."""
         import xarray as xr

@@ -145,8 +145,21 @@ def _resize(img: np.ndarray, size: int) -> np.ndarray:
     return out
 
 
+def _renamed(func: str, old: str, new: str, old_value, new_value):
+    """Resolve a deprecated keyword: warn, refuse both, return the value to use."""
+    if old_value is None:
+        return new_value
+    import warnings
+
+    if new_value is not None:
+        raise ParameterError(message(f"{func}'s '{new}'", "given once", f"both {new} and {old}",
+                                     f"give only {new} (Hz)."))
+    warnings.warn(f"{func}({old}=...) is deprecated: use {new}=... (Hz)", DeprecationWarning, stacklevel=3)
+    return old_value
+
+
 def stft_image(x, fs: float, *, size: int = 64, window_s: float = 0.2, overlap: float = 0.8,
-               fmax: float | None = None, floor_db: float = -60.0) -> np.ndarray:
+               fmax_hz: float | None = None, floor_db: float = -60.0, fmax: float | None = None) -> np.ndarray:
     """Normalised dB spectrogram of ``x`` as a ``(size, size)`` image in [0, 1].
 
     Parameters
@@ -159,10 +172,12 @@ def stft_image(x, fs: float, *, size: int = 64, window_s: float = 0.2, overlap: 
         Image side (pixels).
     window_s, overlap : float
         STFT segment (s) and overlap fraction.
-    fmax : float, optional
+    fmax_hz : float, optional
         Highest frequency kept (Hz); default ``fs / 2``.
     floor_db : float
         Dynamic range (dB below the maximum mapped to 0).
+    fmax : float, optional
+        Deprecated alias of ``fmax_hz`` (Hz); a DeprecationWarning, an error if both are given.
 
     Returns
     -------
@@ -181,7 +196,8 @@ def stft_image(x, fs: float, *, size: int = 64, window_s: float = 0.2, overlap: 
         raise ParameterError(message("The image 'size'", "an integer >= 8 (pixels)", size, "use 64."))
     if not floor_db < 0:
         raise ParameterError(message("The 'floor_db'", "a negative number (dB)", floor_db, "use -60."))
-    s = spectrogram(_signal("x", x), fs, window_s=window_s, overlap=overlap, fmax_hz=fmax, db=True)
+    fmax_hz = _renamed("stft_image", "fmax", "fmax_hz", fmax, fmax_hz)
+    s = spectrogram(_signal("x", x), fs, window_s=window_s, overlap=overlap, fmax_hz=fmax_hz, db=True)
     img = np.clip(s.data["amplitude_db"].values, floor_db, 0.0) / -floor_db + 1.0
     return _resize(img, int(size))
 
@@ -355,8 +371,9 @@ def hht(x, fs: float, *, max_imf: int = 6, smooth_s: float | None = None) -> HHT
     return HHTResult(ds)
 
 
-def dominant_chatter_frequency(x, fs: float, tooth_hz: float, *, fmin: float = 1.0,
-                               fmax: float | None = None, guard_hz: float | None = None) -> float:
+def dominant_chatter_frequency(x, fs: float, tooth_hz: float, *, fmin_hz: float = 1.0,
+                               fmax_hz: float | None = None, guard_hz: float | None = None,
+                               fmin: float | None = None, fmax: float | None = None) -> float:
     """Frequency (Hz) of the largest spectral peak away from the tooth-passing harmonics.
 
     Parameters
@@ -367,10 +384,12 @@ def dominant_chatter_frequency(x, fs: float, tooth_hz: float, *, fmin: float = 1
         Sample rate (Hz).
     tooth_hz : float
         Tooth-passing frequency (Hz); bins within ``guard_hz`` of ``k tooth_hz`` are ignored.
-    fmin, fmax : float
-        Search band (Hz).
+    fmin_hz, fmax_hz : float
+        Search band (Hz); ``fmax_hz`` defaults to ``fs / 2``.
     guard_hz : float, optional
         Half-width of the excluded bands (Hz); default 3 frequency bins, at least 1.5 Hz.
+    fmin, fmax : float, optional
+        Deprecated aliases of ``fmin_hz`` / ``fmax_hz`` (Hz).
 
     Returns
     -------
@@ -384,6 +403,9 @@ def dominant_chatter_frequency(x, fs: float, tooth_hz: float, *, fmin: float = 1
     >>> round(dominant_chatter_frequency(x, 1000.0, 50.0), 1)
     137.0
     """
+    fmax_hz = _renamed("dominant_chatter_frequency", "fmax", "fmax_hz", fmax, fmax_hz)
+    if fmin is not None:
+        fmin_hz = _renamed("dominant_chatter_frequency", "fmin", "fmin_hz", fmin, None)
     x = _signal("x", x)
     _positive("fs", fs, "Hz")
     _positive("tooth_hz", tooth_hz, "Hz")
@@ -394,7 +416,7 @@ def dominant_chatter_frequency(x, fs: float, tooth_hz: float, *, fmin: float = 1
     df = f[1] - f[0]
     guard = max(3 * df, 1.5) if guard_hz is None else guard_hz
     harm = np.abs(f / tooth_hz - np.round(f / tooth_hz)) * tooth_hz
-    ok = (harm > guard) & (f >= fmin) & (f <= (fmax if fmax is not None else fs / 2))
+    ok = (harm > guard) & (f >= fmin_hz) & (f <= (fmax_hz if fmax_hz is not None else fs / 2))
     if not ok.any():
         return float("nan")
     s = np.where(ok, spec, 0.0)
