@@ -61,8 +61,10 @@ def test_unsupported_element_types_are_named():
 
 @pytest.mark.parametrize("mutate, needle", [
     (lambda d: d["ShaftElement_Shaft Element 2"].update(odr=0.06), "tapered"),
-    (lambda d: d["BearingElement_Bearing 0"].update(kxx=[1e6, 2e6], frequency=[10.0, 20.0]),
-     "frequency-dependent"),
+    (lambda d: d["BearingElement_Bearing 0"].update(kxx=[1e6, 2e6], frequency=[20.0, 10.0]),
+     "strictly increasing"),
+    (lambda d: d["BearingElement_Bearing 0"].update(kxx=[1e6, -2e6], frequency=[10.0, 20.0]),
+     "direct stiffness"),
     (lambda d: d["BearingElement_Bearing 0"].update(n_link=7), "links node"),
     (lambda d: d["DiskElement_Disk 0"].update(n=9), "not a shaft node"),
     (lambda d: d["BearingElement_Bearing 0"].update(myy=[2.0]), "mass coefficient"),

@@ -164,8 +164,9 @@ class CampbellResult(Result):
     """Campbell diagram data.
 
     Data variables over (``speed_hz``, ``mode``): ``freq_hz`` (damped natural frequency, Hz),
-    ``damping_ratio`` (-), ``whirl`` (+1 forward, -1 backward, 0 planar), ``eigenvalue``
-    (complex, 1/s); over ``critical``: ``critical_speed_hz``, ``critical_mode``,
+    ``damping_ratio`` (-), ``log_dec`` (logarithmic decrement ``-2 pi Re(lam)/Im(lam)``, -),
+    ``whirl`` (+1 forward, -1 backward, 0 planar), ``eigenvalue`` (complex, 1/s), each with a
+    ``units`` attribute; speed-dependent bearing tables are evaluated at each speed; over ``critical``: ``critical_speed_hz``, ``critical_mode``,
     ``critical_harmonic``, ``critical_whirl``.
     """
 
@@ -200,7 +201,28 @@ class CampbellResult(Result):
             "frequencies_at_lowest_speed_hz": np.round(d["freq_hz"].values[0], 4),
             "frequencies_at_highest_speed_hz": np.round(d["freq_hz"].values[-1], 4),
             "critical_speeds": rows,
+            "min_log_dec": _min_log_dec(d),
         })
+
+    def plot_log_dec(self, ax=None):
+        """Logarithmic decrement of each tracked whirl versus speed (stability chart)."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots(figsize=(7, 4))
+        d = self.data
+        s = d["speed_hz"].values
+        ld = _log_dec(d)
+        for m in range(ld.shape[1]):
+            w = int(np.round(np.mean(d["whirl"].values[:, m])))
+            ax.plot(s, ld[:, m], color=WHIRL_COLOURS.get(w, "0.5"), lw=1.2,
+                    label=f"whirl {m + 1}")
+        ax.axhline(0.0, color="k", lw=0.6)
+        ax.set_xlabel("spin speed (Hz)")
+        ax.set_ylabel("log decrement (-)")
+        ax.set_title("Log decrement vs speed (forward red, backward blue)")
+        ax.legend(fontsize=7, ncol=2)
+        return ax
 
     def plot(self, ax=None, harmonics: Sequence[float] | None = None):
         """Campbell plot: forward whirl red, backward blue, nX lines, criticals marked."""
@@ -237,6 +259,25 @@ class CampbellResult(Result):
         ax.set_title("Campbell diagram")
         ax.legend(fontsize=8, loc="upper left")
         return ax
+
+
+def _log_dec(d) -> np.ndarray:
+    if "log_dec" in d:
+        return d["log_dec"].values
+    lam = d["eigenvalue"].values  # files written before log_dec was stored
+    return -2 * np.pi * lam.real / np.abs(lam.imag)
+
+
+def _min_log_dec(d) -> dict[str, Any]:
+    """Smallest log decrement over the speeds and whirls, where it occurs."""
+    ld = _log_dec(d)
+    if ld.size == 0 or not np.any(np.isfinite(ld)):
+        return {}
+    k, m = np.unravel_index(np.nanargmin(ld), ld.shape)
+    w = int(d["whirl"].values[k, m])
+    return {"log_dec": float(ld[k, m]), "speed_hz": float(d["speed_hz"].values[k]),
+            "whirl_index": int(m) + 1, "freq_hz": float(d["freq_hz"].values[k, m]),
+            "whirl": {1: "forward", -1: "backward", 0: "planar"}[w]}
 
 
 def _whirl_count(n_whirls: int | None, n_modes: int | None) -> int:
@@ -355,11 +396,15 @@ def _make_result(model, s, freq, lam, whirl, crit, harmonics) -> CampbellResult:
     nm = freq.shape[1]
     ds = xr.Dataset(
         {
-            "freq_hz": (("speed_hz", "mode"), freq),
-            "damping_ratio": (("speed_hz", "mode"), damping_ratio(lam)),
+            "freq_hz": (("speed_hz", "mode"), freq, {"units": "Hz"}),
+            "damping_ratio": (("speed_hz", "mode"), damping_ratio(lam), {"units": "1"}),
+            # logarithmic decrement -2 pi Re(lam) / Im(lam) (ROSS's log_dec)
+            "log_dec": (("speed_hz", "mode"), -2 * np.pi * lam.real / np.abs(lam.imag),
+                        {"units": "1"}),
             "whirl": (("speed_hz", "mode"), whirl),
-            "eigenvalue": (("speed_hz", "mode"), lam),
-            "critical_speed_hz": ("critical", np.array([c["speed_hz"] for c in crit], float)),
+            "eigenvalue": (("speed_hz", "mode"), lam, {"units": "1/s"}),
+            "critical_speed_hz": ("critical", np.array([c["speed_hz"] for c in crit], float),
+                                  {"units": "Hz"}),
             "critical_mode": ("critical", np.array([c["mode"] for c in crit], int)),
             "critical_harmonic": ("critical", np.array([c["harmonic"] for c in crit], float)),
             "critical_whirl": ("critical", np.array([c["whirl"] for c in crit], int)),

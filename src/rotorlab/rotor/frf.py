@@ -24,7 +24,7 @@ import numpy as np
 from rotorlab.core.errors import ParameterError, message
 from rotorlab.core.result import Result, jsonable
 from rotorlab.rotor.modal import state_matrix
-from rotorlab.rotor.model import LinearRotorModel
+from rotorlab.rotor.model import LinearRotorModel, speed_matrices
 
 
 def channel_index(model: LinearRotorModel, channel: str | tuple[str, str]) -> int:
@@ -155,10 +155,11 @@ def _direct(model, ii, oo, w, omega) -> np.ndarray:
     n = model.n_dof
     B = np.zeros((n, len(ii)))
     B[ii, np.arange(len(ii))] = 1.0
-    D = model.C - omega * model.G
+    Ks, Cs = speed_matrices(model, omega)  # speed-dependent bearing tables
+    D = Cs - omega * model.G
     H = np.empty((len(w), len(oo), len(ii)), dtype=complex)
     for k, wk in enumerate(w):
-        Z = model.K - wk**2 * model.M + 1j * wk * D
+        Z = Ks - wk**2 * model.M + 1j * wk * D
         try:
             X = np.linalg.solve(Z, B)
         except np.linalg.LinAlgError:

@@ -22,7 +22,7 @@ import scipy.linalg as sla
 
 from rotorlab.core.errors import ParameterError, message
 from rotorlab.core.result import Result, jsonable
-from rotorlab.rotor.model import LinearRotorModel
+from rotorlab.rotor.model import LinearRotorModel, speed_matrices
 
 _PLANES = ("u", "v")
 
@@ -239,8 +239,9 @@ def modal_at_stations(model: LinearRotorModel, stations: Sequence[str], n_modes:
 def state_matrix(model: LinearRotorModel, omega: float = 0.0) -> np.ndarray:
     """First-order system matrix ``A`` (2 n_dof x 2 n_dof) at spin speed ``omega`` (rad/s)."""
     n = model.n_dof
-    Minv_K = np.linalg.solve(model.M, model.K)
-    Minv_D = np.linalg.solve(model.M, model.C - omega * model.G)
+    K, C = speed_matrices(model, omega)  # speed-dependent bearing tables
+    Minv_K = np.linalg.solve(model.M, K)
+    Minv_D = np.linalg.solve(model.M, C - omega * model.G)
     A = np.zeros((2 * n, 2 * n))
     A[:n, n:] = np.eye(n)
     A[n:, :n] = -Minv_K

@@ -13,10 +13,10 @@ saves a rotor as one TOML table per element, keyed ``"<ElementClass>_<tag>"``:
 * ``PointMass``: ``n``, ``m`` or ``mx``/``my``.
 
 Supported here: cylindrical shaft elements (layers of one material merged when they form a
-single annulus), disks, linear bearings to ground with frequency-independent coefficients,
-point masses on shaft nodes. Anything else (seals, fluid-film, magnetic or 6-DOF bearings,
-tapered elements, bearings linked to support nodes, frequency-dependent coefficients,
-multi-material layers) raises a :class:`ParameterError` naming the elements. The shear
+single annulus), disks, linear bearings to ground (coefficients that vary over ``frequency``
+become a speed table, :func:`rotorlab.rotor.bearing_table.table_from_ross`, interpolated by
+ROSS's rule), point masses on shaft nodes. Anything else (seals, fluid-film, magnetic or
+6-DOF bearings, tapered elements, bearings linked to support nodes, multi-material layers) raises a :class:`ParameterError` naming the elements. The shear
 coefficient is always Cowper's (ROSS's default, ``shear_method_calc = "cowper"``).
 """
 
@@ -42,6 +42,15 @@ def _element_type(key: str) -> str:
 def _tag(key: str, table: dict) -> str:
     raw = str(table.get("tag", key.split("_", 1)[-1]))
     return re.sub(r"\s+", "_", raw.strip()) or key
+
+
+def _varies(table: dict) -> bool:
+    """True if any of the eight bearing coefficients changes over the ``frequency`` list."""
+    for name in ("kxx", "kxy", "kyx", "kyy", "cxx", "cxy", "cyx", "cyy"):
+        arr = np.atleast_1d(np.asarray(table.get(name, 0.0), dtype=float))
+        if arr.size > 1 and np.ptp(arr) > 1e-12 * max(np.max(np.abs(arr)), 1.0):
+            return True
+    return False
 
 
 def _scalar(table: dict, name: str, key: str, default: float = 0.0) -> float:
@@ -131,6 +140,12 @@ def ross_dict_to_spec(data: dict[str, Any], *, name: str = "ross_rotor",
                     raise ParameterError(
                         f"{source}: the bearing '{key}' has a mass coefficient '{mname}', which "
                         "is not supported. Fix: add the mass as a PointMass instead.")
+            if _varies(t):
+                from rotorlab.rotor.bearing_table import table_from_ross
+
+                bearings.append({"name": _tag(key, t), "position": node_z(key, t["n"]),
+                                 "table": table_from_ross(t, key).to_dict()})
+                continue
             kxx = _scalar(t, "kxx", key)
             bearings.append({
                 "name": _tag(key, t), "position": node_z(key, t["n"]),

@@ -33,6 +33,7 @@ from pydantic import Field, model_validator
 
 from rotorlab.core.errors import ParameterError, message
 from rotorlab.core.spec import Spec, Unit
+from rotorlab.rotor.bearing_table import BearingTableSpec
 
 #: Relative tolerance (of the shaft length) for positions that coincide (m / m).
 POSITION_TOL = 1e-9
@@ -231,11 +232,14 @@ class BearingSpec(Spec):
         Bearing type.
     pedestal : PedestalSpec, optional
         Flexible support; without it the bearing acts to ground.
+    table : BearingTableSpec, optional
+        Speed-dependent coefficients (:mod:`rotorlab.rotor.bearing_table`), instead of the
+        constant ``kxx`` ... ``cyx`` (give one or the other).
     """
 
     name: str
     position: Annotated[float, Unit("m")]
-    kxx: Annotated[float, Unit("N/m"), Positive]
+    kxx: Annotated[float, Unit("N/m"), Positive] | None = None
     kyy: Annotated[float, Unit("N/m"), Positive] | None = None
     kxy: Annotated[float, Unit("N/m")] = 0.0
     kyx: Annotated[float, Unit("N/m")] = 0.0
@@ -245,6 +249,22 @@ class BearingSpec(Spec):
     cyx: Annotated[float, Unit("N*s/m")] = 0.0
     kind: Literal["linear", "ball"] = "linear"
     pedestal: PedestalSpec | None = None
+    table: BearingTableSpec | None = None
+
+    @model_validator(mode="after")
+    def _check_coefficients(self):
+        given = [f for f in ("kxx", "kyy", "kxy", "kyx", "cxx", "cyy", "cxy", "cyx")
+                 if f in self.model_fields_set]
+        if self.table is None and self.kxx is None:
+            raise ParameterError(message(
+                f"The bearing '{self.name}'", "a stiffness kxx (N/m) or a speed table "
+                "(table = {speeds_hz = [...], kxx = [...], ...})", "neither",
+                "give kxx (and optionally kyy, cxx ...) or a [bearings.table]."))
+        if self.table is not None and given:
+            raise ParameterError(message(
+                f"The bearing '{self.name}'", "either constant coefficients or a speed table",
+                f"both (table and {', '.join(given)})", "put every coefficient in the table."))
+        return self
 
     @property
     def pedestal_name(self) -> str | None:
@@ -253,13 +273,17 @@ class BearingSpec(Spec):
             return None
         return self.pedestal.name or f"{self.name}_pedestal"
 
-    def stiffness_matrix(self) -> np.ndarray:
-        """2x2 stiffness [[kxx, kxy], [kyx, kyy]] (N/m)."""
+    def stiffness_matrix(self, omega: float = 0.0) -> np.ndarray:
+        """2x2 stiffness [[kxx, kxy], [kyx, kyy]] (N/m) (of the table at ``omega`` rad/s)."""
+        if self.table is not None:
+            return self.table.coefficients(omega)[0]
         kyy = self.kxx if self.kyy is None else self.kyy
         return np.array([[self.kxx, self.kxy], [self.kyx, kyy]])
 
-    def damping_matrix(self) -> np.ndarray:
-        """2x2 damping [[cxx, cxy], [cyx, cyy]] (N s/m)."""
+    def damping_matrix(self, omega: float = 0.0) -> np.ndarray:
+        """2x2 damping [[cxx, cxy], [cyx, cyy]] (N s/m) (of the table at ``omega`` rad/s)."""
+        if self.table is not None:
+            return self.table.coefficients(omega)[1]
         cyy = self.cxx if self.cyy is None else self.cyy
         return np.array([[self.cxx, self.cxy], [self.cyx, cyy]])
 

@@ -195,6 +195,7 @@ def build_fe_model(spec: RotorSpec, *, omit_bearings: Sequence[str] = ()) -> Lin
 
     # -- bearings and pedestals --------------------------------------------------------------
     bearings_meta = {}
+    speed_bearings: list[dict] = []
     next_dof = 4 * n_nodes
     for b in spec.bearings:
         i = node_at(b.position)
@@ -221,6 +222,12 @@ def build_fe_model(spec: RotorSpec, *, omit_bearings: Sequence[str] = ()) -> Lin
         if not omitted:
             _add_two_node(K, s_idx, p_idx, b.stiffness_matrix())
         _add_two_node(C, s_idx, p_idx, b.damping_matrix())
+        if b.table is not None and not omitted:
+            # coefficients at speed 0 in K, C; speed_matrices() adds the change with speed
+            speed_bearings.append({"name": b.name, "dofs": s_idx.copy(),
+                                   "pedestal_dofs": None if p_idx is None else p_idx.copy(),
+                                   "table": b.table, "k_ref": b.stiffness_matrix(),
+                                   "c_ref": b.damping_matrix()})
         bearings_meta[b.name] = {"shaft_station": b.name, "pedestal_station": p_name,
                                  "kind": b.kind, "omitted": omitted}
 
@@ -232,6 +239,8 @@ def build_fe_model(spec: RotorSpec, *, omit_bearings: Sequence[str] = ()) -> Lin
         "bearings": bearings_meta, "omitted_bearings": list(omit_bearings),
         "shaft_mass": shaft_mass, "total_mass": shaft_mass + extra_mass, "kind": "fe",
     }
+    if speed_bearings:
+        meta["speed_bearings"] = speed_bearings
     return LinearRotorModel(M=M, C=C, G=G, K=K, dofs=tuple(dofs), stations=stations,
                             gravity=grav, unbalances=unbalances, name=spec.name, meta=meta)
 
