@@ -482,6 +482,27 @@ def _exact_boundaries(model: RegenerativeModel, speeds, depth_max):
     return found, np.array([len(v) == 0 for v in found]), 0
 
 
+def _autonomous_frequency(s, H, w: float, T: float, base: float, guess: float) -> float:
+    """The family member ``+-base + k/T`` (Hz) that solves the characteristic equation.
+
+    For a constant-coefficient single-delay model the chatter frequency is unique: the one
+    where ``det(I + w (1 - e^{-i omega T}) Phi(i omega) H)`` vanishes (Phi the closed-loop
+    cutting-point FRF). Candidates up to twice the highest structural frequency are tested;
+    the smallest singular value picks the member (``guess`` if none is clearly better).
+    """
+    fmax = 2.0 * max(_oscillation_frequency_hz(s.A0), guess, 1.0 / T)
+    k = np.arange(0, int(np.ceil(fmax * T)) + 2)
+    cand = np.concatenate([base + k / T, -base + k / T])
+    cand = cand[(cand > 0) & (cand <= fmax)]
+    if cand.size == 0 or cand.size > 20000:
+        return guess
+    Phi = s.frf(cand)
+    om = 2 * np.pi * cand
+    M = np.eye(H.shape[0])[None] + w * (1 - np.exp(-1j * om * T))[:, None, None] * (Phi @ H)
+    sv = np.linalg.svd(M, compute_uv=False)[:, -1]
+    return float(cand[np.argmin(sv)])
+
+
 def _classify(mu: complex, tol: float = 1e-7) -> int:
     if abs(mu.imag) <= tol * max(abs(mu), 1e-300):
         return 2 if mu.real < 0 else 3
@@ -755,6 +776,11 @@ def lobes(model: RegenerativeModel, speeds_rpm, depth_max_m: float, method: str 
         f_nat = np.abs(np.linalg.eigvals(s.A0).imag) / (2 * np.pi)
         f_nat = f_nat[f_nat > 0]
         reference_frequency_hz = float(f_nat.min()) if f_nat.size else 0.0
+    autonomous = model.period_fn is None and model.depth_offset_fn is None
+    if autonomous:
+        H0 = np.asarray(model.H_fn(np.zeros(1), float(speeds[0])))[0]
+        autonomous = H0.shape[0] == 1
+        H0 = H0[0]
     nb = max([len(v) for v in found] + [1])
     W = np.full((speeds.size, nb), np.nan)
     typ = np.zeros((speeds.size, nb), np.int8)
@@ -776,6 +802,8 @@ def lobes(model: RegenerativeModel, speeds_rpm, depth_max_m: float, method: str 
             kk = np.round((reference_frequency_hz - base) / (1 / T))
             cand = np.array([base + kk / T, -base + (kk + 1) / T, -base + kk / T])
             FC[i, b] = cand[np.argmin(np.abs(cand - reference_frequency_hz))]
+            if autonomous and np.isfinite(w):
+                FC[i, b] = _autonomous_frequency(s, H0, w, T, base, FC[i, b])
     first = np.where(np.isfinite(W[:, 0]) & (dirn[:, 0] > 0), W[:, 0], np.nan)
     ds = xr.Dataset(
         {
