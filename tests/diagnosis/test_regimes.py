@@ -116,3 +116,63 @@ def test_bad_inputs():
         classify_regime(T, x * np.nan, y, 30.0)
     with pytest.raises(ParameterError, match="spin_hz"):
         classify_regime(T, x, y, -1.0)
+
+
+def test_whip_near_an_integer_order_is_a_whip():
+    # Issue 11: a dry whip at -74.6 Hz with 37 Hz spin sits at order -2.02, within the
+    # harmonic tolerance; its Poincare section is aperiodic (the whip is not locked to the
+    # spin), so it is a free whirl -> dry whip, not a forward annular rub. Record as in
+    # rub_chapter4.toml (1.5 s at 2 kHz).
+    fs = 2000.0
+    t = np.arange(int(1.5 * fs)) / fs
+    z = 20e-6 * np.exp(2j * np.pi * 37.0 * t) + 3e-3 * np.exp(-2j * np.pi * 74.6 * t + 0.3j)
+    res = classify_regime(t, z.real, z.imag, 37.0, clearance=15e-6)
+    assert res.label == "dry_whip"
+    assert res.features["period"] == 0
+    assert res.features["nonsync_freq_hz"] == pytest.approx(-74.6, abs=0.3)
+
+
+def test_true_2x_harmonic_with_periodic_section_stays_harmonic():
+    # The same frequency ratio exactly locked (-2X): the section is one point, so the
+    # component is a harmonic (not a whip): MHG needs two harmonics, add +3X.
+    fs = 2000.0
+    t = np.arange(int(1.5 * fs)) / fs
+    z = (20e-6 * np.exp(2j * np.pi * 37.0 * t) + 3e-6 * np.exp(-2j * np.pi * 74.0 * t)
+         + 2e-6 * np.exp(2j * np.pi * 111.0 * t))
+    res = classify_regime(t, z.real, z.imag, 37.0, clearance=15e-6)
+    assert res.features["period"] == 1 and res.label == "multiple_harmonics"
+
+
+def test_growing_whirl_is_flagged_not_stationary():
+    # A whirl growing as exp(0.8 t) over a 1.5 s record changes its rms radius by
+    # exp(0.8 * 0.75) - 1 = 82 % between the halves (analytic); the note gives the time
+    # to reach 5 clearances from the fitted rate: ln(5 c / r_max) / g.
+    from rotorlab.diagnosis.regimes import envelope_trend
+
+    fs = 2000.0
+    t = np.arange(int(1.5 * fs)) / fs
+    r = 10e-6 * np.exp(0.8 * t)
+    z = 20e-6 * np.exp(2j * np.pi * 61.0 * t) + r * np.exp(-2j * np.pi * 73.0 * t)
+    g, ch = envelope_trend(t, z.real, z.imag, 61.0)
+    assert g == pytest.approx(0.8, rel=0.1)
+    res = classify_regime(t, z.real, z.imag, 61.0, clearance=15e-6)
+    s = res.summary()
+    assert s["stationary"] is False
+    assert "not stationary" in s["note"] and "s more" in s["note"]
+    steady = classify_regime(T, *orbit([(30.0, 20e-6, 0.0)]), 30.0, clearance=15e-6)
+    assert steady.summary()["stationary"] is True and steady.summary()["note"] is None
+
+
+@pytest.mark.parametrize("offset_bins", [0.0, 0.25, 0.5])
+def test_line_amplitude_window_corrected(offset_bins):
+    # Reference: the tone's true amplitude 1.0; the raw Hann bin maximum reads
+    # sin(pi d) / (pi d (1 - d^2)) of it (0.85 at half a bin).
+    from rotorlab.diagnosis.regimes import line_amplitude
+
+    n, fs = 2000, 1000.0
+    f0 = 30.0 + offset_bins * fs / n
+    t = np.arange(n) / fs
+    f, a = two_sided_spectrum(np.cos(2 * np.pi * f0 * t), np.sin(2 * np.pi * f0 * t), fs)
+    fi, ai = line_amplitude(f, a, f0, 1.0)
+    assert ai == pytest.approx(1.0, abs=0.01)
+    assert fi == pytest.approx(f0, abs=0.02)

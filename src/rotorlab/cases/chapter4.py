@@ -64,7 +64,8 @@ def _regime_rows(rows, report, outdir: Path, quick: bool) -> dict:
     from rotorlab.diagnosis.regimes import ABBREVIATIONS, RegimeClassifier
     from rotorlab.diagnosis.sweep_points import simulate_steady
 
-    base = {"simulation": {"settle_s": 1.5 if quick else 2.5}}
+    base = {"simulation": {"settle_s": 1.5 if quick else 2.5,
+                           "max_settle_s": 10.0 if quick else 40.0}}
     ids, ds = chapter4_cases(store_dir=outdir / "store_cases", base=base, workers=2)
     desc = {c[0]: c[1] for c in CHAPTER4_CASES}
     overrides = {c[0]: c[2] for c in CHAPTER4_CASES}
@@ -85,6 +86,12 @@ def _regime_rows(rows, report, outdir: Path, quick: bool) -> dict:
                 + (f"whirl component {ns:+.1f} Hz; " if math.isfinite(ns) else "")
                 + f"amplitude {amp * 1e6:.0f} um; contact {float(p['contact_fraction']):.2f}; "
                 + _fmt_components(p))
+        steady = "stationary" not in p or int(p["stationary"].values) == 1
+        if not steady:
+            g = float(p["growth_rate_per_s"].values)
+            ours += (f"; NOT STATIONARY (whirl growth rate {g:+.3g} 1/s: the label describes a "
+                     f"transient; settle about {3 / abs(g):.1f} s longer)" if g else
+                     "; NOT STATIONARY")
         th = THESIS[cid]
         th_ab = th.split(",")[0].split(" ")[0]
         if th_ab in ("dry",):
@@ -102,6 +109,11 @@ def _regime_rows(rows, report, outdir: Path, quick: bool) -> dict:
             why = ("Label agrees; our whirl component is backward at the contact mode "
                    f"({ns:+.1f} Hz) against the thesis's 58 Hz (sign not stated); "
                    "mu and R are our choices.")
+        elif cid == "vertical_61Hz" and not steady:
+            why = ("Our record (settle and record lengths of the map) ends while the backward "
+                   "whirl is still growing; with a settle long enough for it to saturate the "
+                   "orbit becomes the whip at the backward contact mode sqrt((k + ks)/M) = "
+                   "74.6 Hz.")
         elif cid == "vertical_61Hz":
             why = ("Whip at the backward contact mode, sqrt((k + ks)/M) = 74.6 Hz; the amplitude "
                    "is limited by rolling (v_rel -> 0: r = Omega R / w_whip) with R = 0.15 m.")
@@ -193,7 +205,8 @@ def _map_part(report, outdir: Path, quick: bool) -> dict:
     speeds = [30.0, 47.0, 61.0] if quick else [25.0, 30.0, 37.0, 43.0, 47.0, 53.0, 61.0]
     clr = ["10 um", "25 um"] if quick else ["5 um", "10 um", "15 um", "25 um", "50 um"]
     res = regime_map(speeds, clr, gravity=[False, True], store_dir=outdir / "store_map",
-                     workers=2, base={"simulation": {"settle_s": 1.5 if quick else 2.5}})
+                     workers=2, base={"simulation": {"settle_s": 1.5 if quick else 2.5,
+                                                     "max_settle_s": 10.0 if quick else 40.0}})
     res.save(outdir / "regime_map.nc")
     fig, axes = plt.subplots(1, 2, figsize=(13, 4))
     for ax, g in zip(axes, (False, True), strict=True):

@@ -79,6 +79,17 @@ def rub_command(
             plt.close(fig)
         report.write(stage / "report.html")
     echo_summary(summary, ["n_points", "n_failed", "regime_counts"])
+    ns = summary.get("non_stationary") or []
+    if ns:
+        typer.echo(f"not stationary: {len(ns)} point(s) still growing or decaying when "
+                   "classified; their labels describe a transient. Lengthen "
+                   "[simulation] settle_s by the suggested time and rerun:")
+        for p in ns:
+            where = ", ".join(f"{k} {v}" for k, v in p.items()
+                              if k not in ("label", "growth_rate_per_s", "settle_more_s"))
+            more = f"{p['settle_more_s']:.1f} s more" if p["settle_more_s"] else "longer"
+            typer.echo(f"  {where}: {p['label']}, growth {p['growth_rate_per_s']:+.3g} 1/s, "
+                       f"settle {more}")
     typer.echo(f"written: {out}")
 
 

@@ -109,7 +109,30 @@ class RegimeMapResult(Result):
         counts = {r: int(np.sum(lab == r)) for r in REGIMES if np.any(lab == r)}
         return {"kind": self.kind, "n_points": int(lab.size),
                 "n_failed": int(self.data.attrs.get("n_failed", 0)), "regime_counts": counts,
-                "dims": {d: int(n) for d, n in self.data["label"].sizes.items()}}
+                "dims": {d: int(n) for d, n in self.data["label"].sizes.items()},
+                "non_stationary": self.non_stationary()}
+
+    def non_stationary(self) -> list[dict]:
+        """Points whose record was still changing (growing or decaying whirl) when classified.
+
+        Each: the grid coordinates, the label, the growth rate (1/s) and the extra settling
+        time it suggests, three growth (or decay) times ``3 / |g|`` (s).
+        """
+        d = self.data
+        if "stationary" not in d:
+            return []
+        st = np.asarray(d["stationary"].values).ravel()
+        g = np.asarray(d["growth_rate_per_s"].values, float).ravel()
+        lab = self.labels().ravel()
+        dims = list(d["label"].dims)
+        coords = np.meshgrid(*[np.asarray(d[k].values) for k in dims], indexing="ij")
+        out = []
+        for i in np.flatnonzero(st == 0):
+            pt = {k: (c.ravel()[i].item() if hasattr(c.ravel()[i], "item") else c.ravel()[i])
+                  for k, c in zip(dims, coords, strict=True)}
+            out.append({**pt, "label": str(lab[i]), "growth_rate_per_s": float(g[i]),
+                        "settle_more_s": float(3 / abs(g[i])) if g[i] else None})
+        return out
 
     def plot(self, ax=None, **select):
         """Categorical map over speed (x) and clearance (y) for one gravity/crack setting.

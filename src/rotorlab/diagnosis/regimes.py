@@ -34,8 +34,18 @@ were set on synthetic signals of known content and checked on simulations):
 4. ``multiple_harmonics``: at least ``min_harmonics`` (2) integer harmonics with ``|nu| >= 2``
    each above ``harmonic_rel`` (3 %) of the +1X amplitude.
 5. Otherwise the orbit is synchronous: ``forward_annular_rub`` if the rotor touches the
-   stator in more than 99 % of the samples, ``no_contact`` if never (or if no clearance is
-   given and nothing else is found: ``synchronous``), else ``partial_synchronous_rub``.
+   stator in more than 99 % of the samples and the Poincare section is one point (period 1),
+   ``no_contact`` if never (or if no clearance is given and nothing else is found:
+   ``synchronous``), else ``partial_synchronous_rub``.
+
+Integer orders are harmonics only when the Poincare section is periodic: a component near an
+integer order ``k != 1`` in an aperiodic section is a free whirl (non-commensurate), so a
+backward whip at -74.6 Hz with 37 Hz spin (order -2.02) is a whip, not a harmonic of a forward
+annular rub. **Stationarity**: the whirl radius's growth rate and its change between the
+record's halves (:func:`envelope_trend`) are features; beyond ``stationary_change`` (10 %) the
+result's ``note`` (:func:`stationarity_note`) says the record is a transient and how much
+longer to settle (from the growth rate). Line amplitudes are Hann-corrected
+(:func:`line_amplitude`), not raw bin maxima.
 
 Labels are the strings of :data:`REGIMES`; the thesis's abbreviations are in
 :data:`ABBREVIATIONS`.
@@ -52,7 +62,8 @@ from rotorlab.core.errors import ParameterError, SignalError, message
 from rotorlab.core.result import Result, jsonable
 
 __all__ = ["classify_regime", "RegimeResult", "RegimeClassifier", "REGIMES", "ABBREVIATIONS",
-           "two_sided_spectrum", "poincare_points", "count_distinct"]
+           "two_sided_spectrum", "poincare_points", "count_distinct", "envelope_trend",
+           "line_amplitude", "stationarity_note"]
 
 REGIMES = ("no_contact", "synchronous", "forward_annular_rub", "partial_synchronous_rub",
            "partial_forward_whirl", "partial_backward_whirl", "dry_whip", "multiple_harmonics",
@@ -103,12 +114,7 @@ def _peaks(f, a, rel: float, min_sep: float):
     out = []
     df = f[1] - f[0]
     for i in cand:
-        # parabolic interpolation of the log amplitude (Hann main lobe)
-        la, lb, lc = np.log(a[i - 1] + 1e-300), np.log(a[i] + 1e-300), np.log(a[i + 1] + 1e-300)
-        den = la - 2 * lb + lc
-        d = 0.5 * (la - lc) / den if den != 0 else 0.0
-        fi = f[i] + d * df
-        ai = math.exp(lb - 0.25 * (la - lc) * d)  # interpolated peak (scalloping corrected)
+        fi, ai = line_amplitude(f, a, f[i], 0.5 * df)  # Hann-exact offset and amplitude
         if all(abs(fi - fo) >= min_sep for fo, _ in out):
             out.append((float(fi), float(ai)))
     return out
@@ -129,6 +135,105 @@ def poincare_points(t, x, y, spin_hz: float) -> np.ndarray:
     t = np.asarray(t, float)
     tk = t[0] + np.arange(0.0, (t[-1] - t[0]) * spin_hz + 1e-9) / spin_hz
     return np.column_stack([np.interp(tk, t, x), np.interp(tk, t, y)])
+
+
+def envelope_trend(t, x, y, spin_hz: float) -> tuple[float, float]:
+    """Growth rate of the whirl radius (1/s) and its relative change between the two halves.
+
+    Of ``x + i y`` with its mean and its steady +1X circle removed (if less than 1 % of the
+    rms is left the orbit is synchronous: ``(0, 0)``): the growth rate is the slope of a
+    straight line through ``log`` of the per-revolution rms radius, the change is
+    ``rms(second half) / rms(first half) - 1`` (-). A stationary orbit has both near zero; a
+    whip still building up grows.
+
+    Examples
+    --------
+    >>> t = np.arange(0, 2, 1e-3)
+    >>> r = 1e-5 * np.exp(0.5 * t)
+    >>> g, c = envelope_trend(t, r * np.cos(2 * np.pi * 70 * t), r * np.sin(2 * np.pi * 70 * t), 37)
+    >>> round(g, 2), round(c, 2)
+    (0.5, 0.65)
+    """
+    t = np.asarray(t, float)
+    z = np.asarray(x, float) + 1j * np.asarray(y, float)
+    z = z - z.mean()
+    # the steady +1X forced response is removed (least-squares circle at the spin); what is
+    # left (free whirl, harmonics, transients) carries the trend
+    e = np.exp(2j * np.pi * spin_hz * (t - t[0]))
+    z1 = z - np.mean(z * np.conj(e)) * e
+    if np.sqrt(np.mean(np.abs(z1) ** 2)) < 0.01 * np.sqrt(np.mean(np.abs(z) ** 2)):
+        return 0.0, 0.0
+    z = z1
+    n = z.size
+    h = n // 2
+    r1, r2 = float(np.sqrt(np.mean(np.abs(z[:h]) ** 2))), float(np.sqrt(np.mean(np.abs(z[h:]) ** 2)))
+    change = r2 / r1 - 1.0 if r1 > 0 else 0.0
+    per = max(2, int(round(1.0 / (spin_hz * (t[1] - t[0])))))
+    m = n // per
+    if m < 4:
+        return 0.0, change
+    rr = np.sqrt(np.mean(np.abs(z[:m * per].reshape(m, per)) ** 2, axis=1))
+    tc = t[:m * per].reshape(m, per).mean(axis=1)
+    ok = rr > 0
+    growth = float(np.polyfit(tc[ok], np.log(rr[ok]), 1)[0]) if ok.sum() >= 4 else 0.0
+    return growth, float(change)
+
+
+def line_amplitude(f, a, f0: float, search_hz: float) -> tuple[float, float]:
+    """Frequency and amplitude of the line nearest ``f0`` in a Hann amplitude spectrum.
+
+    The largest bin within ``search_hz`` of ``f0`` and its larger neighbour give the tone's
+    offset ``d`` (bins) exactly for a Hann window (their ratio is ``(1 + d) / (2 - d)``), and
+    the amplitude is the bin's divided by the window's response at ``d``, so a tone half a bin
+    off reads its amplitude where the raw bin maximum reads 15 % low (the Hann scalloping
+    loss, 1.42 dB). Returns ``(nan, 0)`` if no bin.
+
+    Examples
+    --------
+    >>> t = np.arange(2000) / 1000.0
+    >>> f, a = two_sided_spectrum(np.cos(2 * np.pi * 30.25 * t), np.sin(2 * np.pi * 30.25 * t), 1000)
+    >>> round(float(a[np.abs(f - 30.25) < 0.75].max()), 2), round(line_amplitude(f, a, 30.25, 0.75)[1], 2)
+    (0.85, 1.0)
+    """
+    f = np.asarray(f, float)
+    a = np.asarray(a, float)
+    idx = np.flatnonzero(np.abs(f - f0) <= search_hz)
+    if idx.size == 0:
+        return float("nan"), 0.0
+    i = int(idx[np.argmax(a[idx])])
+    if i == 0 or i == a.size - 1 or a[i] <= 0:
+        return float(f[i]), float(a[i])
+    side = 1 if a[i + 1] >= a[i - 1] else -1
+    rho = float(a[i + side] / a[i])
+    d = min(0.5, max(0.0, (2 * rho - 1) / (1 + rho)))  # Hann: a[i+1]/a[i] = (1+d)/(2-d)
+    gain = 1.0 if d < 1e-9 else math.sin(math.pi * d) / (math.pi * d * (1 - d * d))
+    return float(f[i] + side * d * (f[1] - f[0])), float(a[i] / gain)
+
+
+def stationarity_note(feats: dict, whip_radius: float = 5.0) -> str | None:
+    """What a non-stationary record means for its label, and how long to record (or None).
+
+    From the envelope's growth rate ``g`` (1/s): a growing orbit reaches ``whip_radius``
+    clearances after ``ln(whip_radius c / r) / g`` more seconds (``r`` the record's peak
+    radius, ``c`` the clearance); a decaying one needs about ``3 / |g|`` s more settling.
+    """
+    if feats.get("stationary", True):
+        return None
+    g, ch = feats["growth_rate_per_s"], feats["envelope_change"]
+    head = (f"The record is not stationary: its whirl radius changes by {100 * ch:+.0f} % "
+            f"between the halves (growth rate {g:+.3g} 1/s), so the label describes a "
+            "transient and the regime may still change.")
+    c, r = feats.get("clearance_m"), feats.get("max_radius_m")
+    if g > 0:
+        if c and r and whip_radius * c > r:
+            more = math.log(whip_radius * c / r) / g
+            return head + (f" At this rate the orbit reaches {whip_radius:g} clearances (a "
+                           f"whip's size) after about {more:.1f} s more: settle at least "
+                           f"that much longer before recording.")
+        return head + f" Settle about {3 / g:.1f} s longer (three growth times) and re-classify."
+    if g < 0:
+        return head + f" Settle about {3 / abs(g):.1f} s longer (three decay times)."
+    return head + " Record a longer settle."
 
 
 def count_distinct(points: np.ndarray, tol: float) -> int:
@@ -164,8 +269,10 @@ class RegimeResult(Result):
 
     def summary(self) -> dict:
         """Label, abbreviation and the features."""
+        ft = self.features
         return jsonable({"kind": self.kind, "label": self.label,
-                         "abbreviation": ABBREVIATIONS[self.label], **self.features})
+                         "abbreviation": ABBREVIATIONS[self.label],
+                         "note": stationarity_note(ft), **ft})
 
     def plot(self, ax=None):
         """Orbit, two-sided spectrum (log) and Poincare points; returns the Figure."""
@@ -226,12 +333,16 @@ class RegimeClassifier:
         Poincare points closer than this fraction of the orbit size are one point (-).
     contact_full : float
         Contact fraction above which a synchronous orbit is an annular rub (-).
+    stationary_change : float
+        Largest relative change of the orbit's rms radius between the record's halves for a
+        stationary record (-); beyond it the result says the regime may still change.
     """
 
     def __init__(self, peak_rel: float = 1e-3, order_tol: float = 0.02, max_period: int = 8,
                  nonsync_fraction: float = 0.01, subharmonic_fraction: float = 0.005,
                  whip_fraction: float = 0.8, harmonic_rel: float = 0.03, min_harmonics: int = 2,
-                 whip_radius: float = 5.0, poincare_tol: float = 0.02, contact_full: float = 0.99):
+                 whip_radius: float = 5.0, poincare_tol: float = 0.02, contact_full: float = 0.99,
+                 stationary_change: float = 0.1):
         self.peak_rel = peak_rel
         self.order_tol = order_tol
         self.max_period = max_period
@@ -243,12 +354,19 @@ class RegimeClassifier:
         self.whip_radius = whip_radius
         self.poincare_tol = poincare_tol
         self.contact_full = contact_full
+        self.stationary_change = stationary_change
 
     # -- features -----------------------------------------------------------------------
     def _order_kind(self, nu: float, period: int) -> tuple[str, float]:
         k = round(nu)
         if abs(nu - k) <= self.order_tol and k != 0:
-            return ("sync" if k == 1 else "harmonic"), float(k)
+            # a true harmonic is locked to the spin: the once-per-revolution section is then
+            # periodic. An aperiodic section means a component near an integer order is a
+            # free whirl that happens to sit there (a -74.6 Hz whip at 37 Hz spin is order
+            # -2.02): it is non-synchronous. +1X stays synchronous (the forced response).
+            if k == 1 or period:
+                return ("sync" if k == 1 else "harmonic"), float(k)
+            return "nonsync", nu
         # fractional orders m/n only where the Poincare section shows period n (or a multiple):
         # every frequency is close to *some* m/n, the section tells which n is real
         for n in range(2, self.max_period + 1):
@@ -282,6 +400,8 @@ class RegimeClassifier:
         if fs < 8 * spin_hz:
             raise SignalError(message("The sample rate", f">= 8 x spin ({8 * spin_hz:g} Hz)",
                                       fs, "sample faster."))
+        cx, cy = float(stator_centre[0]), float(stator_centre[1])
+        rad = np.hypot(x - cx, y - cy)
         # Poincare section
         pts = poincare_points(t, x, y, spin_hz)
         size = max(np.ptp(x), np.ptp(y), 1e-300)
@@ -309,10 +429,12 @@ class RegimeClassifier:
         dom = max(comps, key=lambda c: c["amplitude_m"]) if comps else None
         ns = [c for c in comps if c["kind"] == "nonsync"]
         ns_dom = max(ns, key=lambda c: c["amplitude_m"]) if ns else None
-        cx, cy = float(stator_centre[0]), float(stator_centre[1])
-        rad = np.hypot(x - cx, y - cy)
+
+        growth, change = envelope_trend(t, x - cx, y - cy, spin_hz)
         feats = {
             "spin_hz": float(spin_hz), "n_revolutions": float(n_rev),
+            "growth_rate_per_s": growth, "envelope_change": change,
+            "stationary": bool(abs(change) <= self.stationary_change),
             "clearance_m": None if clearance is None else float(clearance),
             "stator_centre_m": [cx, cy],
             "power_fraction": frac, "n_harmonics": int(n_harm),
@@ -349,7 +471,7 @@ class RegimeClassifier:
         cf = feats["contact_fraction"]
         if cf is None:
             return "synchronous"
-        if cf >= self.contact_full:
+        if cf >= self.contact_full and feats["period"] == 1:
             return "forward_annular_rub"
         if cf == 0.0:
             return "no_contact"

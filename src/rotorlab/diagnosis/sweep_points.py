@@ -24,6 +24,8 @@ constant-acceleration coast-up and returns the order-line features of
     [simulation]
     speed_hz = 30.0                # regime_point only
     settle_s = 2.5                 # discarded transient (s)
+    max_settle_s = 0.0             # > settle_s: lengthen the settle from the growth rate
+                                   # while the record is not stationary (regime_point)
     record_s = 1.5                 # analysed record (s), at least record_revs revolutions
     record_revs = 40
     sample_rate_hz = 2000.0
@@ -59,7 +61,7 @@ DEFAULTS: dict[str, dict[str, Any]] = {
     "crack": {"depth_ratio": 0.0, "shaft_diameter": 0.01, "breathing": "mayes_davies",
               "law": "papadopoulos"},
     "simulation": {"speed_hz": 30.0, "settle_s": 2.5, "record_s": 1.5, "record_revs": 40.0,
-                   "sample_rate_hz": 2000.0,
+                   "max_settle_s": 0.0, "sample_rate_hz": 2000.0,
                    "rtol": 1e-7, "divergence_limit": 1e4},
     "coastup": {"start_hz": 0.0, "end_hz": 60.0, "duration_s": 15.0, "sample_rate_hz": 1000.0,
                 "rtol": 1e-6, "snr_db": None, "seed": 0, "window_s": 1.0},
@@ -70,6 +72,7 @@ _UNITS = {("rotor", "mass"): "kg", ("rotor", "stiffness"): "N/m", ("rotor", "dam
           ("rub", "disk_radius"): "m", ("rub", "slip_velocity"): "m/s",
           ("crack", "shaft_diameter"): "m", ("simulation", "speed_hz"): "Hz",
           ("simulation", "settle_s"): "s", ("simulation", "record_s"): "s",
+          ("simulation", "max_settle_s"): "s",
           ("simulation", "sample_rate_hz"): "Hz", ("coastup", "start_hz"): "Hz",
           ("coastup", "end_hz"): "Hz", ("coastup", "duration_s"): "s",
           ("coastup", "sample_rate_hz"): "Hz", ("coastup", "window_s"): "s"}
@@ -200,10 +203,18 @@ def regime_point(config: Mapping[str, Any]) -> dict[str, Any]:
         ``harmonic_fraction``, ``fractional_fraction``, ``nonsync_fraction`` (-),
         ``contact_fraction`` (-, NaN without rub), ``max_radius_m`` (m, about the stator
         centre), ``dynamic_amplitude_m`` (m, half the peak-to-peak of ``y``),
-        ``spectrum_orders`` (ndarray of shape (25,): whirl amplitude (m) at orders -6 ... 6 in
-        steps of 1/2).
+        ``spectrum_orders`` (ndarray of shape (25,): Hann-corrected whirl amplitude (m) at
+        orders -6 ... 6 in steps of 1/2), ``growth_rate_per_s`` (1/s), ``envelope_change``
+        (-) and ``stationary`` (1/0) of :func:`rotorlab.diagnosis.regimes.envelope_trend`,
+        ``settle_s`` (s) used (longer than configured when ``max_settle_s`` let the record
+        grow to a stationary state).
     """
-    from rotorlab.diagnosis.regimes import ABBREVIATIONS, RegimeClassifier, two_sided_spectrum
+    from rotorlab.diagnosis.regimes import (
+        ABBREVIATIONS,
+        RegimeClassifier,
+        line_amplitude,
+        two_sided_spectrum,
+    )
 
     cfg = merge_config(config)
     t, x, y, setup, rub = simulate_steady(cfg)
@@ -211,11 +222,20 @@ def regime_point(config: Mapping[str, Any]) -> dict[str, Any]:
     clf = RegimeClassifier()
     clr = rub.clearance if rub is not None else None
     feats = clf.features(t, x, y, spin, clearance=clr)
+    # record length from the growth rate: while the orbit still grows or decays, settle
+    # three growth times longer (up to max_settle_s) and classify again
+    sim = cfg["simulation"]
+    while (not feats["stationary"] and feats["growth_rate_per_s"]
+           and sim["settle_s"] < sim["max_settle_s"]):
+        sim["settle_s"] = min(sim["max_settle_s"], sim["settle_s"]
+                              + max(1.0, 3.0 / abs(feats["growth_rate_per_s"])))
+        t, x, y, setup, rub = simulate_steady(cfg)
+        feats = clf.features(t, x, y, spin, clearance=clr)
     lab = clf.label(feats)
     f, a = two_sided_spectrum(x, y, cfg["simulation"]["sample_rate_hz"])
     orders = np.arange(-12, 13) / 2.0
     df = f[1] - f[0]
-    spec = np.array([a[np.abs(f - o * spin) <= 1.5 * df].max(initial=0.0) for o in orders])
+    spec = np.array([line_amplitude(f, a, o * spin, 1.5 * df)[1] for o in orders])
     pf = feats["power_fraction"]
     nan = float("nan")
     return {"label": lab, "abbreviation": ABBREVIATIONS[lab], "period": feats["period"],
@@ -228,6 +248,9 @@ def regime_point(config: Mapping[str, Any]) -> dict[str, Any]:
                                  is not None else nan),
             "max_radius_m": feats["max_radius_m"],
             "dynamic_amplitude_m": 0.5 * float(np.ptp(y)),
+            "growth_rate_per_s": feats["growth_rate_per_s"],
+            "envelope_change": feats["envelope_change"],
+            "stationary": int(feats["stationary"]), "settle_s": float(sim["settle_s"]),
             "spectrum_orders": spec}
 
 
