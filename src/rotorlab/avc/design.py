@@ -156,6 +156,9 @@ class AvcSpec(Spec):
     max_gamma : float or None
         Largest acceptable H-infinity level of the weighted problem (1 = the weights must be
         met); a design above it is refused as infeasible.  None: no limit.
+    dgk_iterations : int
+        Mixed-mu D,G-K iterations (:func:`rotorlab.control.dgk.dgk_iteration`, real
+        parameters kept real) started from the D-K controller (0: skip; ~1 min each).
     """
 
     plant: PlantSpec = Field(default_factory=PlantSpec)
@@ -183,6 +186,7 @@ class AvcSpec(Spec):
     current_limit: Annotated[float, Unit("A"), Field(gt=0)] | None = None
     substeps: Annotated[int, Field(ge=1, le=50)] = 4
     max_gamma: Annotated[float, Field(gt=0)] | None = None
+    dgk_iterations: Annotated[int, Field(ge=0, le=5)] = 0
 
     @model_validator(mode="after")
     def _check(self):
@@ -323,6 +327,15 @@ class MuDesign:
         :func:`sampled_rs_mu` (< 1: robustly stable over the range).
     rs_complex_mu : float
         The same with the parameters treated as complex (conservative).
+    rp_mixed_mu : float
+        Certified mixed-mu peak (real parameters real, performance block complex) of the
+        full D-K controller on the design plant (:func:`rotorlab.control.mu_peak.mu_peak`).
+    nominal_performance : dict
+        :func:`rotorlab.control.dgk.nominal_performance_bound` of the design plant: the
+        H-infinity optimum of the performance channels alone, a lower bound of mu_RP for
+        every controller.
+    dgk : dict or None
+        Summary of the D,G-K iteration (``dgk_iterations`` > 0).
     P : control.StateSpace
     plant : RotorPlant
     elapsed_s : float
@@ -342,6 +355,19 @@ class MuDesign:
     P: object
     plant: RotorPlant
     elapsed_s: float
+    rp_mixed_mu: float = float("nan")
+    nominal_performance: dict | None = None
+    dgk: dict | None = None
+
+    @property
+    def robust_performance_possible(self) -> bool:
+        """False when the weights exclude robust performance for *any* controller.
+
+        ``mu_RP >= ||M22||_inf >= gamma_opt`` of the nominal (performance-only) problem;
+        a ``gamma_lower > 1`` (largest level the synthesis found infeasible) rules it out.
+        """
+        return bool(self.nominal_performance is None
+                    or self.nominal_performance["robust_performance_possible"])
 
     @property
     def static_stiffness_change(self) -> float:
@@ -357,7 +383,11 @@ class MuDesign:
                 "peak_mu_complex": self.peak_mu_complex, "dk_history": list(self.dk_history),
                 "peak_mu_complex_reduced": self.peak_mu_reduced,
                 "robust_stability_mixed_mu": self.rs_mixed_mu,
-                "robust_stability_complex_mu": self.rs_complex_mu, "elapsed_s": self.elapsed_s}
+                "robust_stability_complex_mu": self.rs_complex_mu,
+                "robust_performance_mixed_mu": self.rp_mixed_mu,
+                "nominal_performance_bound": self.nominal_performance,
+                "robust_performance_possible": self.robust_performance_possible,
+                "dgk": self.dgk, "elapsed_s": self.elapsed_s}
 
 
 def sampled_rs_mu(spec: AvcSpec, Kd, omega=None) -> dict:
@@ -446,10 +476,22 @@ def design_mu(spec: AvcSpec, total_timeout: float = 300.0) -> MuDesign:
     Kr = red.controller
     Krd = discretise(Kr, spec.fs_hz)
     rs = sampled_rs_mu(spec, Krd)
+    from rotorlab.control import dgk, lti
+    from rotorlab.control.mu_peak import mu_peak
+
+    m = len(spec.plant.uncertain_supports)
+    rp = mu_peak(lti.closed_loop(P, K, 1, 1), blocks, omega=np.geomspace(1.0, 3e3, 80)).peak
+    nom = dgk.nominal_performance_bound(P, 1, 1, m, m)
+    dg = None
+    if spec.dgk_iterations > 0:
+        r = dgk.dgk_iteration(P, 1, 1, blocks, omega=np.geomspace(1.0, 3e3, 80),
+                              max_iter=spec.dgk_iterations, d_order=1, g_poles=6, K0=K,
+                              total_timeout=total_timeout)
+        dg = r.summary()
     return MuDesign(K, Kr, discretise(K, spec.fs_hz), discretise(Kr, spec.fs_hz), int(K.nstates), int(Kr.nstates), float(res.peak_mu),
                     [float(h) for h in res.history], float(red.peak),
                     rs["mu_mixed"], rs["mu_complex"], P, plant,
-                    time.perf_counter() - t0)
+                    time.perf_counter() - t0, float(rp), nom, dg)
 
 
 def _dense_grid(sys, n=600):

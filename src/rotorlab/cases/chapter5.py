@@ -47,6 +47,22 @@ def _rows(s: dict) -> list[ValidationRow]:
         "Our plant: 4 modes (8 states), 2 real parameters; weights of Figure 5.7 are not given. "
         "Complex-mu D-K peak " f"{md['peak_mu_complex']:.2f} (real parameters treated as complex);"
         f" reduced-controller peak {md['peak_mu_complex_reduced']:.2f}."))
+    if "nominal_performance_bound" in md and md["nominal_performance_bound"]:
+        nb = md["nominal_performance_bound"]
+        dg = md.get("dgk") or {}
+        rows.append(ValidationRow(
+            "Sec. 5.7.2 / Figure 5.8", "robust performance (eq 5.6): peak mu with k1, k6 real",
+            "achieved (Figure 5.8)",
+            f"mixed mu {md['robust_performance_mixed_mu']:.2f} (D-K controller)"
+            + (f", {dg['peak_mu_mixed']:.2f} after D,G-K" if dg else "")
+            + f"; no controller below {nb['gamma_lower']:.2f}", "peak < 1",
+            "agrees" if min(md["robust_performance_mixed_mu"], dg.get("peak_mu_mixed", 9e9)) < 1
+            else "differs",
+            "mu_RP >= ||M22||_inf >= the H-infinity optimum of the performance channels alone "
+            f"({nb['gamma_lower']:.2f} infeasible, {nb['gamma_opt']:.2f} verified): with these "
+            "weights (Figure 5.7's are not given) robust performance is impossible for any "
+            "controller, so D,G-K (real parameters kept real) cannot reach it either; robust "
+            "stability is met (row 'Goal (eq 5.7)')."))
     mv = s["mu_vs_derivative"]
     red = mv["disk2_reduction_mu_vs_derivative"]
     pd1 = mv["peak_disk1_um"]

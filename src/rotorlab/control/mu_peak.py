@@ -173,7 +173,7 @@ def _phi_max(H, d, g, beta):
     return float(np.max(np.linalg.eigvalsh(0.5 * (P + P.conj().T))))
 
 
-def _spot_check(sys, d, g, beta, w0, iv):
+def _spot_check(sys, blocks, d, g, beta, w0, iv):
     """Phi < 0 at w0 and at sample points of the claimed interval (guards rounding)."""
     lo, hi = iv
     hi_f = hi if np.isfinite(hi) else max(1e3 * max(w0, 1.0), 10 * lo)
@@ -181,9 +181,7 @@ def _spot_check(sys, d, g, beta, w0, iv):
     if lo > 0:
         ws += list(np.geomspace(lo, hi_f, 9)[1:-1])
     Hs = lti.freq_response(sys, np.asarray(ws))
-    if len(d) != Hs.shape[1]:
-        return True
-    return all(_phi_max(h, d, g, beta) < 0 for h in Hs)
+    return all(_phi_max(_square(h, blocks)[0], d, g, beta) < 0 for h in Hs)
 
 
 def _real_crossings(sys, n_real):
@@ -317,7 +315,7 @@ def mu_peak(sys, blocks, omega=None, rtol: float = 2e-3, max_points: int = 3000)
             iv = (wk, wk)
             if np.all(d > 0):
                 iv = _interval(wk, _crossings(A, B, C, Dm, d, g, level))
-                if not _spot_check(sys, d, g, level, wk, iv):
+                if not _spot_check(sys, blocks, d, g, level, wk, iv):
                     iv = (wk, wk)
             ivs.append(iv)
         ivs = np.array(ivs)
