@@ -296,6 +296,10 @@ def _indicators(rows, rep, out, summary, quick):
         "period-two reading is not reproduced by eq 9.14 with these parameters."))
 
 
+def _num(v, fmt=".2f"):
+    return "n/a" if v is None or (isinstance(v, float) and not np.isfinite(v)) else format(v, fmt)
+
+
 def _ci(r, key="binary"):
     v = r["binary_accuracy"] if key == "binary" else r["accuracy"]
     lo, hi = r["binary_ci"] if key == "binary" else r["ci"]
@@ -366,7 +370,7 @@ def _cnn(rows, rep, out, summary, quick):
             "Tables 9.1 / 9.2", "chatter type (3 signal classes) accuracy, features + gradient boosting: speed-blocked / "
             "depth-blocked / independent", "98.3 % (locus CNN)",
             f"{_ci(sb['boosting'], '3')} / {_ci(db['boosting'], '3')} / {_ci(ii['boosting'], '3')}; period-two recall "
-            f"{sb['boosting']['recall']['period_two']['value']:.2f} (n={sb['boosting']['recall']['period_two']['n']}) "
+            f"{_num(sb['boosting']['recall']['period_two']['value'])} (n={sb['boosting']['recall']['period_two']['n']}) "
             "speed-blocked", "measured", "qualitative",
             "Period-two chatter occupies one speed band of the grid: with that band held out no period-two example "
             "is seen in training, so speed-blocked period-two recall is a genuine extrapolation test."))
@@ -391,31 +395,94 @@ def _cnn(rows, rep, out, summary, quick):
                save_to=out / "chapter9_confusion.png")
     plt.close(fig)
     rep.table(ev.table())
+    return train
+
+
+def _monitor(rows, rep, out, summary, train, quick):
+    """Streaming detection latency: depth steps from stable into chatter, a saved model, sliding windows."""
+    import matplotlib.pyplot as plt
+
+    from rotorlab.machining.milling_sim import MillingRun
+    from rotorlab.ml.model import ChatterModel
+    from rotorlab.signal.stft import add_noise
+
+    model = ChatterModel.from_dataset(train, _spec(), fs_hz=2000.0, window_s=1.0, snr_db=20.0)
+    model.save(out / "chapter9_chatter_model.zip")
+    model = ChatterModel.load(out / "chapter9_chatter_model.zip")
+    rng = np.random.default_rng(3)
+    cases = [(2225.0, 3e-3), (2400.0, 3e-3), (1950.0, 2e-3)] + ([] if quick else [(2500.0, 2e-3), (1700.0, 3e-3)])
+    onset, res = 2.5, []
+    fig, axes = plt.subplots(len(cases), 1, figsize=(8, 1.8 * len(cases)), sharex=True)
+    for ax, (n, w) in zip(np.atleast_1d(axes), cases, strict=True):
+        run = MillingRun(_spec(), n, 4.5)
+        run.advance(onset, n, 0.2e-3)  # below the lobe minimum (0.26 mm): stable
+        run.advance(2.0, n, w)
+        t, x, y = run.arrays()
+        tt = np.arange(0, t[-1], 1 / 2000.0)
+        xm, ym = add_noise(np.interp(tt, t, x), 20.0, rng), add_noise(np.interp(tt, t, y), 20.0, rng)
+        m = model.monitor(xm, ym, 2000.0, n, hop_s=0.1, confirm=2, onset_s=onset, start_s=1.5)
+        res.append({"speed_rpm": n, "depth_m": w, "alarm_s": m["alarm_s"], "latency_s": m["latency_s"],
+                    "label": m["label_at_alarm"], "false_alarm": m["alarm_s"] is not None and m["alarm_s"] < onset,
+                    "ms_per_window": 1e3 * m["compute_s_per_window"]})
+        ax.plot(tt, 1e6 * xm, lw=0.3)
+        ax.axvline(onset, color="k", ls="--", lw=0.8)
+        if m["alarm_s"] is not None:
+            ax.axvline(m["alarm_s"], color="tab:red", lw=1.0)
+        ax.set_ylabel("x (um)", fontsize=7)
+        alarm = "none" if m["alarm_s"] is None else f"{m['alarm_s']:.2f} s"
+        ax.set_title(f"{n:.0f} rpm: 0.2 -> {1e3 * w:g} mm at {onset} s; alarm {alarm}", fontsize=8)
+    np.atleast_1d(axes)[-1].set_xlabel("time (s)")
+    rep.figure(fig, "Streaming monitor (saved model, 1 s windows every 0.1 s, 2 in a row): depth steps from "
+               "0.2 mm (stable) into chatter at 2.5 s, 20 dB noise, monitoring from 1.5 s (after the entry transient); "
+               "dashed: onset, red: alarm.",
+               save_to=out / "chapter9_monitor.png")
+    plt.close(fig)
+    lat = [r["latency_s"] for r in res if r["latency_s"] is not None and not r["false_alarm"]]
+    missed = sum(r["alarm_s"] is None for r in res)
+    false = sum(r["false_alarm"] for r in res)
+    summary["monitor"] = res
+    rows.append(ValidationRow(
+        "Section 9.7 (online detection)", "streaming monitor: detection latency after a depth step into chatter (s)",
+        "online detection (no latency stated)",
+        f"latency median {np.median(lat) if lat else float('nan'):.2f} s, max {max(lat) if lat else float('nan'):.2f} s "
+        f"over {len(lat)} steps; missed {missed}, false alarms before the onset {false}; "
+        f"{np.mean([r['ms_per_window'] for r in res]):.1f} ms per window",
+        "every step detected, no false alarm", "agrees" if (missed == 0 and false == 0) else "differs",
+        "Latency = time of the second consecutive chatter window minus the step; it includes the growth of the "
+        "chatter from the noise level and the 1 s window filling with the new motion."))
 
 
 def _regulation(rows, rep, out, summary, quick):
-    from rotorlab.machining.speed_regulation import regulate_speed
+    """Closed-loop regulation inside one simulation (detect, choose with margin, ramp, verify)."""
+    import matplotlib.pyplot as plt
+
+    from rotorlab.machining.speed_regulation import regulate_closed_loop
 
     res = {}
     for n in ((2225.0,) if quick else (2225.0, 2075.0)):
-        r = regulate_speed(_spec(), n, 4e-3, n_speeds=121 if quick else 241)
+        r = regulate_closed_loop(_spec(), n, 4e-3, duration_s=3.0)
         res[n] = r.summary()
-        if n == 2225.0:
-            ax = r.plot()
-            rep.figure(ax[0].figure, "Spindle-speed regulation at 4 mm: lobes, detected chatter and the "
-                       "new speed (left); x before and after (right).", save_to=out / "chapter9_regulation.png")
-            import matplotlib.pyplot as plt
-
-            plt.close(ax[0].figure)
-    ok = all(v.get("suppressed", False) for v in res.values())
+        r.save(out / f"chapter9_regulation_{int(n)}rpm.nc")
+        ax = r.plot()
+        rep.figure(ax.figure, f"Closed-loop regulation from {n:.0f} rpm at 4 mm (one simulation): x and spindle "
+                   "speed; dotted: detection and speed command.", save_to=out / f"chapter9_regulation_{int(n)}rpm.png")
+        plt.close(ax.figure)
+        rep.text(" | ".join(res[n]["report"]))
+    ok = all(v["suppressed"] for v in res.values())
     rows.append(ValidationRow(
         "Section 9.8 / ref. 11", "spindle-speed regulation from chatter at 4 mm",
         "the process is moved from chatter into a stable zone",
-        "; ".join(f"{n:.0f} rpm ({NAMES[v['verdict_before']]}, {v['ptp_before_um']:.0f} um) -> {v['new_speed_rpm']:.0f} rpm "
-                  f"({NAMES[v.get('verdict_after', 'stable')]}, {v.get('ptp_after_um', float('nan')):.0f} um)"
-                  for n, v in res.items()),
-        "chatter gone in the verification simulation", "agrees" if ok else "differs",
-        "Nearest lobe pocket stable at 1.1 x the depth; inside it the speed of least simulated vibration."))
+        "; ".join(f"{n:.0f} rpm: detected at {v['events'][0]['t_s']:.1f} s -> {v['final_speed_rpm']:.0f} rpm (pocket "
+                  f"{v['choice']['pocket_rpm'][0]:.0f}-{v['choice']['pocket_rpm'][1]:.0f}, margin "
+                  f"{100 * v['choice']['speed_margin']:.1f} % speed / {100 * v['choice']['depth_margin']:.0f} % depth, "
+                  f"|mu| at fn +-1 %: {max(v['choice']['check'].values()):.3f}); end: {v['signal_class_end']}, "
+                  f"{v['ptp_end_um']:.0f} um p-p (was {v['ptp_before_um']:.0f})" if v["detected"] else
+                  f"{n:.0f} rpm: no chatter detected" for n, v in res.items()),
+        "chatter gone in the same run's time signal; choice stable for fn +-1 %", "agrees" if ok else "differs",
+        "One simulation: chatter detected on the noisy measured channels (2 kHz, 20 dB), the speed chosen with a 10 % "
+        "depth margin and +-1 % speed room robust to +-1 % natural frequency (three lobe diagrams, checked by "
+        "Floquet multipliers), the spindle ramped in 0.2 s. The remaining vibration is forced (tooth-periodic) and "
+        "flagged when above 100 um."))
     summary["regulation"] = {f"{n:.0f}": v for n, v in res.items()}
 
 
@@ -465,8 +532,10 @@ def run(outdir: str | Path, *, quick: bool = False) -> CaseOutput:
     _frequencies(rows, rep, out, summary, freq_rows)
     rep.section("Chatter indicators")
     _indicators(rows, rep, out, summary, quick)
-    rep.section("CNN chatter detection")
-    _cnn(rows, rep, out, summary, quick)
+    rep.section("Chatter detection: blocked folds, independent set, baselines and CNN")
+    train = _cnn(rows, rep, out, summary, quick)
+    rep.section("Streaming monitor")
+    _monitor(rows, rep, out, summary, train, quick)
     rep.section("Spindle-speed regulation")
     _regulation(rows, rep, out, summary, quick)
     _timing(rows, summary)

@@ -16,6 +16,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import typer
+import typer.core
 
 from rotorlab.cli.common import check_out_dir, guarded, staged_output, write_summary
 from rotorlab.core import budget
@@ -156,10 +157,32 @@ def run_chatter(config: Path, out: Path, workers: int = 1) -> dict:
     return summary
 
 
-def register(app: typer.Typer) -> None:
-    """Add the ``chatter`` command to ``app``."""
+class _ChatterGroup(typer.core.TyperGroup):
+    """``rotorlab chatter CONFIG`` (no subcommand name) runs the study: ``run`` is implied."""
 
-    @app.command("chatter", help=_HELP)
+    def resolve_command(self, ctx, args):
+        if args and args[0] not in self.commands and not args[0].startswith("-"):
+            args = ["run", *args]
+        return super().resolve_command(ctx, args)
+
+
+_GROUP_HELP = _HELP + """
+Subcommands: run (the default: rotorlab chatter CONFIG), train (fit and save a versioned chatter
+detector), predict (classify recorded signals: CSV/NPZ/WAV), monitor (sliding windows, alarm time
+and detection latency), regulate (closed-loop spindle-speed regulation in one simulation).
+"""
+
+
+def _print_model_notes(notes):
+    for n in notes:
+        typer.echo(f"note: {n}", err=True)
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``chatter`` command group to ``app``."""
+    grp = typer.Typer(cls=_ChatterGroup, help=_GROUP_HELP, no_args_is_help=True)
+
+    @grp.command("run", help=_HELP)
     @guarded
     def chatter_cmd(
         config: Path = typer.Argument(..., help="TOML file with [milling] and [cut] tables "
@@ -186,3 +209,131 @@ def register(app: typer.Typer) -> None:
             typer.echo(f"cnn {s['cnn']['image']}: held-out accuracy "
                        + ("n/a" if acc is None else f"{100 * acc:.1f} %") + f" on {s['cnn']['n_test']} points")
         typer.echo(f"out: {out}")
+
+    @grp.command("train", help="Simulate a grid of the process and save a versioned chatter detector "
+                 "(features + gradient boosting; classes: stable / period_two / quasi_periodic).\n\n"
+                 "Example: rotorlab chatter train --model chatter_model.zip --quick")
+    @guarded
+    def train_cmd(
+        model: Path = typer.Option(..., "--model", help="Model file to write (.zip)."),
+        config: Path = typer.Option(None, "--config", help="Chatter TOML whose [milling] table is the process "
+                                    "(default: the chapter-9 case)."),
+        quick: bool = typer.Option(False, "--quick", help="6 x 10 grid instead of the thesis's 12 x 20."),
+        fs_hz: float = typer.Option(2000.0, "--fs-hz", help="Measurement rate of the model's input (Hz)."),
+        window_s: float = typer.Option(1.0, "--window-s", help="Analysed window (s)."),
+        snr_db: float = typer.Option(20.0, "--snr-db", help="Training noise (dB)."),
+        jittered: int = typer.Option(0, "--jittered", min=0, help="Extra points with +-5 %% jittered structure."),
+        seed: int = typer.Option(0, "--seed", min=0, help="Random seed."),
+    ):
+        from rotorlab.ml.chatter_dataset import THESIS_DEPTHS_M, THESIS_SPEEDS_RPM
+        from rotorlab.ml.model import ChatterModel
+
+        check_out_dir(model.parent if str(model.parent) else Path("."))
+        spec = None
+        if config is not None:
+            from rotorlab.machining.chatter_config import ChatterConfig
+
+            spec = ChatterConfig.from_toml(config).milling
+        d, sp = (THESIS_DEPTHS_M[::2], THESIS_SPEEDS_RPM[::2]) if quick else (THESIS_DEPTHS_M, THESIS_SPEEDS_RPM)
+        m = ChatterModel.train(spec, d, sp, fs_hz=fs_hz, window_s=window_s, snr_db=snr_db,
+                               duration_s=max(2.0, window_s + 1.0), n_jittered=jittered, jitter=0.05,
+                               random_state=seed)
+        m.save(model)
+        t = m.meta["training"]
+        typer.echo(f"trained on {t['n_points']} simulated points (stable / period two / quasi-periodic: "
+                   f"{' / '.join(map(str, t['class_counts']))}); data {t['data_wall_s']:.1f} s wall, "
+                   f"fit {t['fit_cpu_s']:.2f} CPU-s")
+        typer.echo(f"input: {fs_hz:g} Hz, {window_s:g} s windows, x and y displacement; model: {model}")
+
+    @grp.command("predict", help="Classify recorded signals (CSV with x,y[,time_s] columns; NPZ with x, y "
+                 "[, fs_hz, speed_rpm]; WAV with two channels) by their last window.\n\n"
+                 "Example: rotorlab chatter predict chatter_model.zip cut.npz --speed-rpm 2225")
+    @guarded
+    def predict_cmd(
+        model: Path = typer.Argument(..., help="Model file from rotorlab chatter train."),
+        signals: list[Path] = typer.Argument(..., help="Recorded signals."),
+        fs_hz: float = typer.Option(None, "--fs-hz", help="Sampling rate (Hz) if the file has none."),
+        speed_rpm: float = typer.Option(None, "--speed-rpm", help="Spindle speed (rpm) if the file has none."),
+        allow_other_version: bool = typer.Option(False, "--allow-other-version",
+                                                 help="Use a model saved by another rotorlab version."),
+    ):
+        from rotorlab.ml.model import ChatterModel, read_record
+
+        m = ChatterModel.load(model, allow_other_version=allow_other_version)
+        recs = [read_record(s, fs_hz=fs_hz, speed_rpm=speed_rpm) for s in signals]  # all read before output
+        results = [m.predict(r["x"], r["y"], r["fs_hz"], r["speed_rpm"]) for r in recs]
+        notes = sorted({n for r in results for n in r["notes"]})
+        _print_model_notes(notes)
+        for r, p in zip(recs, results, strict=True):
+            pr = ", ".join(f"{k} {v:.2f}" for k, v in p["probabilities"].items())
+            typer.echo(f"{Path(r['source']).name}: {p['label']} ({'CHATTER' if p['chatter'] else 'no chatter'}; {pr})")
+
+    @grp.command("monitor", help="Slide the model's window over a recorded signal: class per window, alarm "
+                 "time (after --confirm chatter windows in a row) and, with a known onset, the detection "
+                 "latency.\n\nExample: rotorlab chatter monitor chatter_model.zip run.npz --onset-s 1.0")
+    @guarded
+    def monitor_cmd(
+        model: Path = typer.Argument(..., help="Model file from rotorlab chatter train."),
+        signal: Path = typer.Argument(..., help="Recorded signal (CSV/NPZ/WAV)."),
+        fs_hz: float = typer.Option(None, "--fs-hz", help="Sampling rate (Hz) if the file has none."),
+        speed_rpm: float = typer.Option(None, "--speed-rpm", help="Spindle speed (rpm) if the file has none."),
+        hop_s: float = typer.Option(0.1, "--hop-s", help="Window step (s)."),
+        confirm: int = typer.Option(2, "--confirm", help="Consecutive chatter windows for the alarm."),
+        onset_s: float = typer.Option(None, "--onset-s", help="Known chatter onset (s) for the latency."),
+        start_s: float = typer.Option(0.0, "--start-s", help="Warm-up (s): no alarm from windows ending earlier "
+                                      "(the tool's entry into the cut is a decaying transient)."),
+        allow_other_version: bool = typer.Option(False, "--allow-other-version",
+                                                 help="Use a model saved by another rotorlab version."),
+    ):
+        from rotorlab.ml.model import ChatterModel, read_record
+
+        m = ChatterModel.load(model, allow_other_version=allow_other_version)
+        r = read_record(signal, fs_hz=fs_hz, speed_rpm=speed_rpm)
+        onset = onset_s if onset_s is not None else r["onset_s"]
+        res = m.monitor(r["x"], r["y"], r["fs_hz"], r["speed_rpm"], hop_s=hop_s, confirm=confirm, onset_s=onset,
+                        start_s=start_s)
+        _print_model_notes(res["notes"])
+        for w in res["windows"]:
+            typer.echo(f"{w['end_s']:8.2f} s  {w['label']:<15} P(chatter) {w['p_chatter']:.2f}")
+        if res["alarm_s"] is None:
+            typer.echo("no chatter alarm")
+        else:
+            typer.echo(f"ALARM at {res['alarm_s']:.2f} s ({res['label_at_alarm']})"
+                       + ("" if res["latency_s"] is None else f"; detection latency {res['latency_s']:.2f} s after "
+                          f"the onset at {onset:g} s")
+                       + f"; window {res['window_s']:g} s, hop {res['hop_s']:g} s, {res['confirm']} in a row")
+
+    @grp.command("regulate", help="Closed-loop spindle-speed regulation in one simulation: cut at --speed-rpm "
+                 "and --depth-mm, detect chatter, choose a speed with margin in speed and depth (checked for "
+                 "+-1 %% natural frequency), ramp the spindle in the same run, verify in the time signal.\n\n"
+                 "Example: rotorlab chatter regulate --speed-rpm 2225 --depth-mm 4 --out results/regulate")
+    @guarded
+    def regulate_cmd(
+        speed_rpm: float = typer.Option(..., "--speed-rpm", help="Starting spindle speed (rpm)."),
+        depth_mm: float = typer.Option(..., "--depth-mm", help="Axial depth of cut (mm)."),
+        config: Path = typer.Option(None, "--config", help="Chatter TOML whose [milling] table is the process."),
+        out: Path = typer.Option(None, "--out", help="Directory for regulation.nc and summary.json."),
+        feed_ramp_s: float = typer.Option(0.0, "--feed-ramp-s", help="Feed ramp from zero (s); the thesis "
+                                          "experiment reaches 0.1 mm/rev in 4 s."),
+        duration_s: float = typer.Option(3.0, "--duration-s", help="Simulated time (s)."),
+    ):
+        from rotorlab.machining.speed_regulation import regulate_closed_loop
+
+        if out is not None:
+            check_out_dir(out)
+        spec = None
+        if config is not None:
+            from rotorlab.machining.chatter_config import ChatterConfig
+
+            spec = ChatterConfig.from_toml(config).milling
+        r = regulate_closed_loop(spec, speed_rpm, depth_mm * 1e-3, duration_s=duration_s, feed_ramp_s=feed_ramp_s)
+        s = r.summary()
+        for line in s["report"]:
+            typer.echo(line)
+        if out is not None:
+            with staged_output(out) as stage:
+                r.save(stage / "regulation.nc")
+                write_summary(stage / "summary.json", s)
+            typer.echo(f"out: {out}")
+
+    app.add_typer(grp, name="chatter")

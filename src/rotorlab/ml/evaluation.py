@@ -108,13 +108,15 @@ class FeatureBoosting:
     """Gradient boosting on the chatter features (scikit-learn, optional ``ml`` extra).
 
     Two stages: stable-vs-chatter by a binary ``HistGradientBoostingClassifier`` on the
-    amplitude features only (:attr:`BINARY`), constrained to be monotone increasing in each (a
-    larger, more coherent or growing non-synchronous motion never makes a point more stable, so
-    the model extrapolates sanely to speeds it has not seen); then the chatter type (period two /
+    noise-corrected residual features only (:attr:`BINARY`), constrained to be monotone
+    increasing in each (a larger or growing coherent non-synchronous motion never makes a point
+    more stable, so the model extrapolates sanely to speeds it has not seen, and white noise --
+    removed from ``log_coherent`` -- does not read as chatter at a lower SNR; the spread and the
+    raw residual fraction are noise-sensitive, the residual correlation depends on the speed); then the chatter type (period two /
     quasi-periodic) by a second one on the chatter points with the shape features (:attr:`TYPE`).
     """
 
-    BINARY = ("log_spread", "log_nonsync", "log_coherent", "residual_growth")
+    BINARY = ("log_coherent", "residual_growth")
     TYPE = ("period_two_ratio", "period_two_share", "half_harmonic_offset", "log_spread")
 
     def __init__(self, random_state: int = 0, max_iter: int = 150):
@@ -383,7 +385,8 @@ class EvaluationResult(Result):
                     row["3 classes (%)"] = f"{100 * r['accuracy']:.1f} [{100 * lo3:.1f}, {100 * hi3:.1f}]"
                     rec = r["recall"]
                     row["recall stable / period two / quasi-periodic (%)"] = " / ".join(
-                        f"{100 * rec[c]['value']:.0f} (n={rec[c]['n']})" for c in rec)
+                        ("n/a" if rec[c]["value"] is None else f"{100 * rec[c]['value']:.0f}") + f" (n={rec[c]['n']})"
+                        for c in rec)
                 else:
                     row["3 classes (%)"] = "binary only"
                     row["recall stable / period two / quasi-periodic (%)"] = "-"

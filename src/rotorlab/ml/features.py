@@ -113,7 +113,7 @@ def chatter_features(x, y, fs_hz: float, speed_rpm: float, n_teeth: int = 1) -> 
         ``period_two_ratio``: ``rms(P_k - P_k-2) / rms(P_k - P_k-1)`` of the section;
         ``log_nonsync``: log10 of the non-synchronous residual variance over the total;
         ``log_coherent``: the same after removing the white-noise variance estimated from the
-        residual's first differences; ``residual_corr``: lag-one autocorrelation of the residual
+        residual's first differences (and 3 standard errors of that estimate); ``residual_corr``: lag-one autocorrelation of the residual
         on the synchronous grid (0 for white noise); ``period_two_share``: variance of the
         two-period average minus the one-period average over the residual's; ``half_harmonic_offset``:
         ``|frac(f_c / f_tooth) - 0.5|`` of the dominant non-harmonic frequency (0 for period
@@ -138,7 +138,9 @@ def chatter_features(x, y, fs_hz: float, speed_rpm: float, n_teeth: int = 1) -> 
     var_res = float(np.mean(RX**2) + np.mean(RY**2))
     rx, ry = RX.ravel(), RY.ravel()
     dvar = 0.5 * (np.mean(np.diff(rx) ** 2) + np.mean(np.diff(ry) ** 2))  # ~ noise variance (white)
-    coherent = max(var_res - dvar, 0.0)
+    # coherent part: the residual above the white-noise estimate by more than 3 of its standard
+    # errors (~ 2 dvar / sqrt(N) for N samples), so pure noise reads as no coherent motion
+    coherent = max(var_res - dvar * (1.0 + 6.0 / np.sqrt(rx.size + ry.size)), 0.0)
     c1 = float((np.mean(rx[1:] * rx[:-1]) + np.mean(ry[1:] * ry[:-1])) / max(var_res, tiny))
     n2 = n_per // 2
     if n2 >= 2:

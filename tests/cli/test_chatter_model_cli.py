@@ -1,0 +1,151 @@
+"""``rotorlab chatter train | predict | monitor | regulate``: saved model, recorded signals, bad input.
+
+References: signals simulated here with a known state (0.2 mm is below the lobe minimum of the
+chapter-9 case, 0.26 mm by rotorlab.stability.lobes: stable; 2225 rpm / 4 mm has |mu| > 1.1:
+chatter); the model file's own metadata; exit code 2 with one error line for bad input.
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+
+import numpy as np
+import pytest
+import typer
+from typer.testing import CliRunner
+
+from rotorlab.cli import chatter
+from rotorlab.machining.milling_sim import MillingRun
+from rotorlab.machining.spec import MillingSpec
+from rotorlab.signal.stft import add_noise
+
+runner = CliRunner()
+pytest.importorskip("sklearn")
+
+
+@pytest.fixture(scope="module")
+def app():
+    a = typer.Typer(pretty_exceptions_enable=False)
+    chatter.register(a)
+
+    @a.command("noop")
+    def _noop():
+        pass
+
+    return a
+
+
+@pytest.fixture(scope="module")
+def model(app, tmp_path_factory):
+    d = tmp_path_factory.mktemp("model")
+    path = d / "m.zip"
+    res = runner.invoke(app, ["chatter", "train", "--model", str(path), "--quick"])
+    assert res.exit_code == 0, res.output
+    assert "trained on 60 simulated points" in res.output
+    return path
+
+
+def _record(n, w_before, w_after, t_step, dur, seed):
+    run = MillingRun(MillingSpec(), n, dur)
+    run.advance(t_step, n, w_before)
+    run.advance(dur - t_step, n, w_after)
+    t, x, y = run.arrays()
+    tt = np.arange(0, t[-1], 1 / 2000.0)
+    rng = np.random.default_rng(seed)
+    return add_noise(np.interp(tt, t, x), 20.0, rng), add_noise(np.interp(tt, t, y), 20.0, rng)
+
+
+def test_model_file_is_versioned(model):
+    from rotorlab import __version__
+
+    with zipfile.ZipFile(model) as z:
+        meta = json.loads(z.read("meta.json"))
+    assert meta["rotorlab_version"] == __version__ and meta["format"] == 1
+    assert meta["classes"] == ["stable", "period_two", "quasi_periodic"]
+    assert meta["input"]["fs_hz"] == 2000.0 and meta["input"]["window_s"] == 1.0
+    assert meta["spec"] == MillingSpec().to_dict()
+
+
+def test_predict_npz_csv_wav(app, model, tmp_path):
+    xs, ys = _record(2225.0, 0.2e-3, 0.2e-3, 1.0, 2.0, 1)
+    xc, yc = _record(2225.0, 4e-3, 4e-3, 1.0, 2.0, 2)
+    np.savez(tmp_path / "stable.npz", x=xs, y=ys, fs_hz=2000.0, speed_rpm=2225.0)
+    t = np.arange(xc.size) / 2000.0
+    np.savetxt(tmp_path / "chatter.csv", np.c_[t, xc, yc], delimiter=",", header="time_s,x,y", comments="")
+    from scipy.io import wavfile
+
+    sc = 0.9 / np.abs(np.r_[xc, yc]).max()
+    wavfile.write(tmp_path / "chatter.wav", 2000, (np.c_[xc, yc] * sc * 32767).astype(np.int16))
+    res = runner.invoke(app, ["chatter", "predict", str(model), str(tmp_path / "stable.npz"),
+                              str(tmp_path / "chatter.csv"), str(tmp_path / "chatter.wav"), "--speed-rpm", "2225"])
+    assert res.exit_code == 0, res.output
+    lines = res.stdout.strip().splitlines()
+    assert lines[0].startswith("stable.npz: stable")
+    assert "CHATTER" in lines[1] and "CHATTER" in lines[2]
+
+
+def test_monitor_reports_latency_after_a_depth_step(app, model, tmp_path):
+    x, y = _record(2225.0, 0.2e-3, 3e-3, 2.5, 4.5, 3)
+    np.savez(tmp_path / "step.npz", x=x, y=y, fs_hz=2000.0, speed_rpm=2225.0, onset_s=2.5)
+    res = runner.invoke(app, ["chatter", "monitor", str(model), str(tmp_path / "step.npz"), "--start-s", "1.5"])
+    assert res.exit_code == 0, res.output
+    line = [ln for ln in res.stdout.splitlines() if ln.startswith("ALARM")][0]
+    alarm = float(line.split()[2])
+    assert 2.5 < alarm <= 4.5  # after the step (no false alarm in the steady stable cut), within the record
+    assert "detection latency" in line
+
+
+@pytest.mark.parametrize("case, needle", [
+    ("version", "retrain it"),
+    ("short", "at least one window"),
+    ("slow_fs", "twice the tooth-passing"),
+    ("no_speed", "--speed-rpm"),
+    ("bad_ext", ".csv, .npz, .wav"),
+])
+def test_bad_input_exit_2(app, model, tmp_path, case, needle):
+    x, y = _record(2225.0, 0.2e-3, 0.2e-3, 0.5, 1.5, 4)
+    m = model
+    sig = tmp_path / "s.npz"
+    np.savez(sig, x=x, y=y, fs_hz=2000.0, speed_rpm=2225.0)
+    args = ["chatter", "predict", str(m), str(sig)]
+    if case == "version":
+        m2 = tmp_path / "old.zip"
+        with zipfile.ZipFile(model) as z, zipfile.ZipFile(m2, "w") as o:
+            meta = json.loads(z.read("meta.json"))
+            meta["rotorlab_version"] = "0.0.1"
+            o.writestr("meta.json", json.dumps(meta))
+            o.writestr("model.pkl", z.read("model.pkl"))
+        args[2] = str(m2)
+    elif case == "short":
+        np.savez(sig, x=x[:1000], y=y[:1000], fs_hz=2000.0, speed_rpm=2225.0)
+    elif case == "slow_fs":
+        np.savez(sig, x=x[::40], y=y[::40], fs_hz=50.0, speed_rpm=2225.0)
+    elif case == "no_speed":
+        np.savez(sig, x=x, y=y, fs_hz=2000.0)
+    elif case == "bad_ext":
+        (tmp_path / "s.txt").write_text("1,2\n")
+        args[3] = str(tmp_path / "s.txt")
+    res = runner.invoke(app, args)
+    assert res.exit_code == 2, res.output
+    assert res.stderr.startswith("error: ") and res.stderr.count("error: ") == 1
+    assert needle in res.stderr and "Traceback" not in res.output
+
+
+def test_other_version_allowed_with_a_note(app, model, tmp_path):
+    x, y = _record(2225.0, 0.2e-3, 0.2e-3, 1.0, 2.0, 5)
+    np.savez(tmp_path / "s.npz", x=x, y=y, fs_hz=2000.0, speed_rpm=2225.0)
+    m2 = tmp_path / "old.zip"
+    with zipfile.ZipFile(model) as z, zipfile.ZipFile(m2, "w") as o:
+        meta = json.loads(z.read("meta.json"))
+        meta["rotorlab_version"] = "0.0.1"
+        o.writestr("meta.json", json.dumps(meta))
+        o.writestr("model.pkl", z.read("model.pkl"))
+    res = runner.invoke(app, ["chatter", "predict", str(m2), str(tmp_path / "s.npz"), "--allow-other-version"])
+    assert res.exit_code == 0, res.output
+    assert "trained with rotorlab 0.0.1" in res.stderr
+
+
+def test_old_form_still_runs_the_study(app):
+    res = runner.invoke(app, ["chatter", "--help"])
+    assert res.exit_code == 0 and "train" in res.output and "monitor" in res.output
