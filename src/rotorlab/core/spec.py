@@ -359,6 +359,10 @@ _CONSTRAINTS = {
 }
 
 
+#: Problems listed in one error message; the rest are counted.
+MAX_ERROR_LINES = 12
+
+
 def format_validation_error(exc: ValidationError, root: type) -> str:
     """Turn a pydantic ``ValidationError`` into rotorlab's what/expected/got/fix lines."""
     lines = []
@@ -426,6 +430,11 @@ def format_validation_error(exc: ValidationError, root: type) -> str:
         elif kind == "finite_number":
             lines.append(f"The field '{path}' of {owner} must be a finite number{ustr}. "
                          f"Got {got!r}. Fix: give a finite value{ustr}.")
+        elif kind == "missing" and loc and isinstance(loc[-1], int):  # a short tuple
+            whole = _loc_to_path(loc[:-1])
+            lines.append(f"The field '{whole}' of {owner} must have more items: item "
+                         f"[{loc[-1]}] is missing. Got too few values. Fix: give every item of "
+                         f"'{whole}' (see the field's documentation or a bundled example).")
         elif kind == "missing":
             lines.append(f"The field '{path}' of {owner} is required{ustr}. Got nothing. "
                          f"Fix: add '{name}' to the {owner} table.")
@@ -446,4 +455,9 @@ def format_validation_error(exc: ValidationError, root: type) -> str:
         else:
             lines.append(f"The field '{path}' of {owner} is invalid: {err['msg']}. Got {got!r}. "
                          "Fix: see the field's documentation.")
+    if len(lines) > MAX_ERROR_LINES:  # e.g. a dropped [table] header: every key is unknown
+        rest = len(lines) - MAX_ERROR_LINES + 1
+        lines = lines[:MAX_ERROR_LINES - 1] + [
+            f"... and {rest} more problems. Fix: correct the ones above first (a missing or "
+            "misspelt [table] header makes every key under it unknown)."]
     return "\n".join(lines)
