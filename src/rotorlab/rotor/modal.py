@@ -281,7 +281,7 @@ def damped_modes(model: LinearRotorModel, omega: float = 0.0, n_modes: int | Non
     if return_left:
         lam_all, Y, X = sla.eig(A, left=True, right=True)
     else:
-        lam_all, X = np.linalg.eig(A)
+        lam_all, X = _eig_lowest(A, n_modes)
     scale = np.max(np.abs(lam_all)) if lam_all.size else 1.0
     keep = np.flatnonzero(lam_all.imag > 1e-9 * max(scale, 1.0))
     keep = keep[np.argsort(np.abs(lam_all[keep]), kind="stable")]
@@ -293,6 +293,29 @@ def damped_modes(model: LinearRotorModel, omega: float = 0.0, n_modes: int | Non
     if return_left:
         return lam_all[keep], vecs, (lam_all, X, Y)
     return lam_all[keep], vecs
+
+
+#: State sizes from which a few lowest modes are found by shift-invert Arnoldi.
+ARNOLDI_MIN_STATES = 160
+
+
+def _eig_lowest(A: np.ndarray, n_modes: int | None):
+    """Eigenvalues/vectors of ``A``: all (dense LAPACK), or, for large ``A`` and few modes,
+    the ``2 n_modes + 16`` of lowest ``|lambda|`` by shift-invert Arnoldi (ARPACK, tolerance
+    0 = machine precision; Lehoucq, Sorensen & Yang 1998) around a small negative real shift
+    (exact eigenvalues, ~10x faster; the dense solver is the fallback)."""
+    m = A.shape[0]
+    if n_modes is None or m < ARNOLDI_MIN_STATES or 2 * n_modes + 16 > m // 3:
+        return np.linalg.eig(A)
+    from scipy.sparse.linalg import ArpackError, ArpackNoConvergence, eigs
+
+    k = 2 * n_modes + 16
+    scale = float(np.sqrt(np.max(np.abs(np.diag(A[m // 2:, : m // 2]))) + 1.0))
+    try:
+        lam, X = eigs(A, k=k, sigma=-1e-3 * scale, which="LM", tol=0.0)
+    except (ArpackNoConvergence, ArpackError, RuntimeError, ValueError):
+        return np.linalg.eig(A)
+    return lam, X
 
 
 def damping_ratio(lam: np.ndarray) -> np.ndarray:
