@@ -234,3 +234,25 @@ def test_an_interrupted_reproduce_resumes(tmp_path, monkeypatch):
     assert calls["points_computed"] == 0
     assert len(list((out / "chapter4" / "calls").iterdir())) == 4
     assert "reused: chapter3 " in res.stdout and "computed: chapter4" in res.stdout
+
+
+def test_start_chapter_keeps_or_clears_the_right_things(tmp_path):
+    """A directory of an older rotorlab (no recorded settings) loses only its sweep stores and
+    stale error.log; a directory started with the same settings keeps its stores (resume);
+    one started with other settings is emptied."""
+    from rotorlab.cases import resume
+
+    d = tmp_path / "chapter4"
+    (d / "store_map").mkdir(parents=True)
+    (d / "store_map" / "manifest.json").write_text("{}")
+    (d / "figure.png").write_bytes(b"png")
+    (d / "error.log").write_text("old traceback")
+    quick = resume.chapter_settings(True)
+    assert "recorded settings" in resume.start_chapter(d, quick)
+    assert not (d / "store_map").exists() and not (d / "error.log").exists()
+    assert (d / "figure.png").exists()
+    (d / "store_map").mkdir()
+    assert resume.start_chapter(d, quick).startswith("resumed")
+    assert (d / "store_map").is_dir()
+    assert "emptied" in resume.start_chapter(d, resume.chapter_settings(False))
+    assert not (d / "store_map").exists() and not (d / "figure.png").exists()

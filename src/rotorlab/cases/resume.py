@@ -178,23 +178,27 @@ def start_chapter(chapter_dir: str | Path, settings: dict[str, Any], force: bool
         :func:`chapter_settings` of this run.
     force : bool
         Recompute from scratch: empty the directory (if rotorlab made it) or, in a directory
-        rotorlab did not mark, remove its sweep stores.
+        rotorlab did not mark, remove its sweep stores (as without ``force``: its settings
+        are unknown).
     """
     d = Path(chapter_dir)
     (d / MANIFEST).unlink(missing_ok=True)
+    (d / "error.log").unlink(missing_ok=True)  # a previous failure's traceback
     started = None
     with contextlib.suppress(OSError, ValueError):
         started = json.loads((d / STARTED).read_text(encoding="utf-8")).get("settings")
     what = "fresh"
     if d.is_dir() and any(d.iterdir()):
-        if force or (started is not None and started != settings):
+        if force or started != settings:
             if started is not None:
                 shutil.rmtree(d)
-            else:  # not marked by rotorlab: only its sweep stores go
+            else:  # not marked (an older rotorlab, unknown settings): only its sweep stores go
                 for sub in d.iterdir():
                     if sub.is_dir() and "store" in sub.name:
                         shutil.rmtree(sub)
-            what = "recomputed from scratch" if force else "started with other settings: emptied"
+            what = ("recomputed from scratch" if force else
+                    "started with other settings: emptied" if started is not None else
+                    "made without recorded settings: its sweep stores are recomputed")
         elif started is not None:
             what = "resumed (finished sweep points are kept)"
     d.mkdir(parents=True, exist_ok=True)

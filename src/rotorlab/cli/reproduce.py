@@ -82,7 +82,7 @@ def register(app: typer.Typer) -> None:
                     summary["chapters"][ch] = {"seconds": man["seconds"], "reused": True,
                                                **res.summary, "validation": res.rows_as_dicts()}
                     if res.report is not None:
-                        report.extend(res.report)
+                        report.extend(res.report, rows=res.rows, key=ch)
                     continue
                 if man != "not finished" or (out / ch / resume.STARTED).exists():
                     _log.info("[reproduce] %s not reused: %s", ch, man)
@@ -113,7 +113,7 @@ def register(app: typer.Typer) -> None:
             summary["chapters"][ch] = {"seconds": round(dt, 2), "reused": False, **res.summary,
                                        "validation": res.rows_as_dicts()}
             if res.report is not None:
-                report.extend(res.report)
+                report.extend(res.report, rows=res.rows, key=ch)
             _log.info("[reproduce] %s done in %.1f s", ch, dt)
         summary["n_chapters"], summary["n_failed"] = len(chapters), len(summary["failed"])
         write_summary(out / "summary.json", summary)
