@@ -10,7 +10,8 @@
 See :mod:`rotorlab.sweep.grid` (axes, points, overrides), :mod:`rotorlab.sweep.store`
 (manifest + per-batch netCDF files, merge), :mod:`rotorlab.sweep.engine` (execution) and
 :mod:`rotorlab.sweep.analyses` (named sweepable analyses), :mod:`rotorlab.sweep.cost`
-(points x the cost of one point, checked before a sweep runs).
+(points x the cost of one point, checked before a sweep runs), :mod:`rotorlab.sweep.security`
+(TLS certificates for a ``tls://`` dask scheduler).
 """
 
 from rotorlab.sweep.analyses import available, resolve
