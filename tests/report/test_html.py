@@ -190,3 +190,35 @@ def test_report_without_plotly_has_no_bundle():
     r = Report("Plain")
     r.section("A", "b")
     assert "Plotly" not in r.html() and len(r.html()) < 20_000
+
+
+def test_state_round_trip_gives_the_same_page():
+    """``to_dict`` -> JSON -> ``from_dict`` (how reproduce keeps a finished chapter)."""
+    import json
+
+    ch = Report("Chapter 3")
+    ch.section("Modes", "Text with ``code``.")
+    ch.table([{"mode": np.int64(1), "f_hz": np.float64(35.25), "status": "agrees"}])
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [0, 1])
+    ch.figure(fig, "A figure.")
+    ch.figure(line_figure([0, 1], {"a": [1, 2]}, xlabel="t (s)", ylabel="x (m)"), "Plotly.")
+    data = json.loads(json.dumps(ch.to_dict()))
+    back = Report.from_dict(data)
+    assert back.html() == ch.html()
+    with pytest.raises(ValueError, match="format"):
+        Report.from_dict({**data, "format": "rotorlab.report/0"})
+
+
+def test_plotly_ids_unique_when_chapters_are_combined():
+    """Regression: chapters built apart (or reloaded) each numbered their plotly divs from 1."""
+    book = Report("Book")
+    for key in ("a", "b"):
+        ch = Report(key)
+        ch.figure(line_figure([0, 1], {"s": [1, 2]}, xlabel="t (s)", ylabel="x (m)"), key)
+        book.extend(Report.from_dict(ch.to_dict()), key=key)
+    page = book.html()
+    ids = re.findall(r'<div id="(plotly-[^"]+)" class="plotly-graph-div"', page)
+    assert len(ids) == 2 and len(set(ids)) == 2
+    for i in ids:
+        assert f'getElementById("{i}")' in page

@@ -27,7 +27,8 @@ import base64
 import dataclasses
 import html
 import io
-import itertools
+import json
+import numbers
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -76,8 +77,12 @@ code{background:#f3f3f5;padding:0 0.2em;border-radius:3px;font-size:0.92em}
 }
 """
 
-#: plotly div ids, unique in the process (chapters written apart end up in one page).
-_PLOTLY_IDS = itertools.count(1)
+#: Placeholder of a plotly div id; each figure gets a page-unique id when the page is written
+#: (chapters built apart, or reloaded from another run, end up in one page).
+_PLOTLY_ID = "__rotorlab_plotly_id__"
+
+#: Version of :meth:`Report.to_dict`'s format.
+FORMAT = "rotorlab.report/1"
 
 _SCRIPT = """
 window.addEventListener('beforeprint',function(){if(window.Plotly){
@@ -126,6 +131,17 @@ def _row_dict(row) -> dict:
     if dataclasses.is_dataclass(row):
         return dataclasses.asdict(row)
     return dict(vars(row))
+
+
+def _json_value(v):
+    """JSON stand-in of a table value: numpy scalars as numbers, anything else as text."""
+    item = getattr(v, "item", None)
+    if callable(item):
+        try:
+            return item()
+        except (TypeError, ValueError):
+            pass
+    return str(v)
 
 
 class Report:
@@ -255,7 +271,7 @@ class Report:
             target.parent.mkdir(parents=True, exist_ok=True)
             target.write_text(pio.to_json(fig), encoding="utf-8")
         div = pio.to_html(fig, include_plotlyjs=False, full_html=False, default_height="460px",
-                          div_id=f"plotly-{next(_PLOTLY_IDS)}",
+                          div_id=_PLOTLY_ID,
                           config={"responsive": True, "displaylogo": False})
         return f'<div class="plotly-figure">{div}</div>'
 
@@ -290,6 +306,48 @@ class Report:
                 part = _Heading(part.title, 3, self._anchor(part.title))
             self._parts.append(part)
 
+    # -- state ----------------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        """The report's content as plain JSON data (no pickle), for :meth:`from_dict`.
+
+        ``rotorlab reproduce`` stores a finished chapter's report this way and rebuilds the
+        combined page from it on a rerun. Table values that JSON cannot hold (numpy scalars,
+        other objects) are stored as numbers or text.
+        """
+        parts = []
+        for p in self._parts:
+            d = {f.name: getattr(p, f.name) for f in dataclasses.fields(p)}
+            parts.append({"type": type(p).__name__.lstrip("_").lower(), **d})
+        data = {"format": FORMAT, "title": self.title, "anchors": sorted(self._anchors),
+                "parts": parts}
+        return json.loads(json.dumps(data, default=_json_value))
+
+    @classmethod
+    def from_dict(cls, data: dict) -> Report:
+        """Rebuild a report from :meth:`to_dict` data.
+
+        Raises
+        ------
+        ValueError
+            When the data were written in another format (another rotorlab version).
+        """
+        if not isinstance(data, dict) or data.get("format") != FORMAT:
+            got = data.get("format") if isinstance(data, dict) else type(data).__name__
+            raise ValueError(f"The report data must be in format {FORMAT!r}. Got {got!r}. Fix: "
+                             "build the report again (rerun the command).")
+        kinds = {"heading": _Heading, "html": _Html, "table": _Table, "chapter": _Chapter,
+                 "figure": _Figure}
+        report = cls(data["title"])
+        for part in data["parts"]:
+            part = dict(part)
+            kind = kinds.get(part.pop("type"))
+            if kind is None:
+                raise ValueError(f"The report data hold an unknown part. Got {part!r}. Fix: "
+                                 "build the report again (rerun the command).")
+            report._parts.append(kind(**part))
+        report._anchors = set(data.get("anchors", []))
+        return report
+
     # -- output ---------------------------------------------------------------------------
     def _table_html(self, t: _Table) -> str:
         head = "".join(f"<th>{html.escape(str(c))}</th>" for c in t.columns)
@@ -299,10 +357,12 @@ class Report:
             for c in t.columns:
                 v = row.get(c, "")
                 cls = []
-                if isinstance(v, float):
-                    v = t.fmt.format(v)
+                if isinstance(v, bool):
+                    pass
+                elif isinstance(v, numbers.Integral):
                     cls.append("num")
-                elif isinstance(v, int) and not isinstance(v, bool):
+                elif isinstance(v, numbers.Real):
+                    v = t.fmt.format(float(v))
                     cls.append("num")
                 if isinstance(v, str) and (v in ("PASS", "FAIL") or v in STATUSES):
                     cls.append(v.lower())
@@ -379,9 +439,10 @@ class Report:
                 out.append(self._table_html(p))
             elif isinstance(p, _Figure):
                 n_fig += 1
+                body = p.html.replace(_PLOTLY_ID, f"plotly-{n_fig}")
                 out.append(f'<figure class="report-figure" data-kind="{p.kind}" '
                            f'data-unlabelled="{html.escape(", ".join(p.unlabelled), quote=True)}"'
-                           f' id="figure-{n_fig}">{p.html}</figure>')
+                           f' id="figure-{n_fig}">{body}</figure>')
             else:
                 out.append(p.html)
         if open_section:
