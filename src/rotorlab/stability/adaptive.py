@@ -193,7 +193,7 @@ def control_boundaries(make_evaluator, found, orders, method: str, tol: float, d
     E = np.full(W.size, np.inf)
     orders = np.array(orders, int).copy()
     pending = np.ones(W.size, bool)
-    rt = min(rtol, tol / 50.0)
+    rt = rtol
     for level in range(max_levels if refine else 1):
         if not pending.any():
             break
@@ -211,7 +211,7 @@ def control_boundaries(make_evaluator, found, orders, method: str, tol: float, d
         w0 = W[k]
         # brackets stay between the midpoints to the neighbouring boundaries of the same speed
         lim_lo, lim_hi = _neighbour_limits(S, W, k, depth_max)
-        delta = np.clip(np.maximum(4 * tol, 2 * np.where(np.isfinite(E[k]), E[k], 0.0)), 1e-4, 0.5)
+        delta = np.clip(np.maximum(2 * tol, 2 * np.where(np.isfinite(E[k]), E[k], 0.0)), 1e-4, 0.5)
         lo = np.maximum(w0 * (1 - delta), lim_lo)
         hi = np.minimum(w0 * (1 + delta), lim_hi)
         flo = np.log(np.maximum(ev(loc[k], lo)[0], 1e-300))

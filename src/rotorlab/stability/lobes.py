@@ -180,8 +180,11 @@ class _CollocationEvaluator:
     """
 
     def __init__(self, model: RegenerativeModel, speeds, order, chunk: int = 4096,
-                 max_bytes: float = 3e8, max_nX: int = 400):
+                 max_bytes: float = 3e8, max_nX: int = 400, cache: dict | None = None,
+                 p_min: int = 6):
         s = model.closed_structure()
+        cache = {} if cache is None else cache     # speed -> (T, edges, active pieces, auto p)
+        s7 = np.linspace(-0.96, 0.96, 7)[None, :]
         self.n_eval = 0
         self.chunk = chunk
         self.chunk_bytes = 6e7          # working memory per batched solve/eig call
@@ -190,14 +193,17 @@ class _CollocationEvaluator:
         orders = None if order is None else np.broadcast_to(np.asarray(order, int), speeds.shape)
         self.orders = np.zeros(speeds.size, int)     # the collocation order used per speed
         for i, n_rpm in enumerate(speeds):
-            T, edges = _period_edges(model, float(n_rpm))
-            mids = 0.5 * (edges[1:] + edges[:-1])
-            halfw = 0.5 * np.diff(edges)
-            ts = (mids[:, None] + halfw[:, None] * np.linspace(-0.96, 0.96, 7)[None, :]).ravel()
-            Hs = np.asarray(model.H_fn(ts, float(n_rpm))).reshape(edges.size - 1, -1)
-            act = np.any(Hs != 0, axis=1)
-            p = int(orders[i]) if orders is not None else _auto_p(
-                float(np.diff(edges)[act].max()) if act.any() else T, fmax)
+            hit = cache.get(float(n_rpm))
+            if hit is None:
+                T, edges = _period_edges(model, float(n_rpm))
+                d_e = np.diff(edges)
+                ts = ((edges[:-1] + 0.5 * d_e)[:, None] + (0.5 * d_e)[:, None] * s7).ravel()
+                Hs = np.asarray(model.H_fn(ts, float(n_rpm))).reshape(edges.size - 1, -1)
+                act = np.any(Hs != 0, axis=1)
+                p_auto = _auto_p(float(d_e[act].max()) if act.any() else T, fmax, p_min)
+                hit = cache[float(n_rpm)] = (T, edges, act, p_auto)
+            T, edges, act, p_auto = hit
+            p = int(orders[i]) if orders is not None else p_auto
             self.orders[i] = p
             key = (tuple(np.round(edges / T, 12)), tuple(act), p)
             g = groups.setdefault(key, {"idx": [], "T": [], "edges": edges / T, "act": act, "p": p})
@@ -314,18 +320,22 @@ def _period_edges(model: RegenerativeModel, speed_rpm: float):
     else:
         T = float(model.period_fn(speed_rpm))
         bp = np.asarray([] if model.breakpoints_fn is None else model.breakpoints_fn(speed_rpm), float)
-        bp = np.unique(np.clip(np.concatenate([[0.0, T], bp]), 0, T))
-        edges = bp[np.concatenate([[True], np.diff(bp) > 1e-12 * T])]
+        bp = np.concatenate([[0.0, T], np.minimum(np.maximum(bp, 0.0), T)])
+        bp.sort()
+        keep = np.empty(bp.size, bool)
+        keep[0] = True
+        keep[1:] = bp[1:] - bp[:-1] > 1e-12 * T
+        edges = bp[keep]
         edges[-1] = T
     if delays.size != 1 or abs(delays[0] - T) > 1e-9 * T:
         raise _NotApplicable
     return T, edges
 
 
-def _evaluator(model, speeds, method, order):
+def _evaluator(model, speeds, method, order, cache=None, p_min: int = 6):
     if method == "spectral" and isinstance(model, RegenerativeModel):
         try:
-            return _CollocationEvaluator(model, speeds, order)
+            return _CollocationEvaluator(model, speeds, order, cache=cache, p_min=p_min)
         except _NotApplicable:
             pass
     return _PointEvaluator(model, speeds, method, order)
@@ -347,6 +357,58 @@ def _find_boundaries(ev, n_speed, depth_max, n_scan, rtol, max_iter=60):
     local variation (a stable island may dip below 1 between samples), and symmetrically of a
     negative local maximum (a thin unstable island).
     """
+    W, F = _scan(ev, n_speed, depth_max, n_scan)
+    valid = np.isfinite(W)
+    pair = valid[:, 1:] & valid[:, :-1] & (np.sign(F[:, :-1]) != np.sign(F[:, 1:]))
+    s_idx, g = np.nonzero(pair)
+    lo, hi = W[s_idx, g], W[s_idx, g + 1]
+    flo, fhi = F[s_idx, g], F[s_idx, g + 1]
+    n_valid = valid.sum(axis=1)
+    stable_at_max_arr = F[np.arange(n_speed), n_valid - 1] < 0
+    direction = np.where(fhi > flo, 1, -1)
+    root, mu = _illinois(ev, s_idx, lo, hi, flo, fhi, rtol, depth_max, max_iter)
+    out = [[] for _ in range(n_speed)]
+    for k in range(root.size):
+        out[s_idx[k]].append((root[k], mu[k], direction[k]))
+    return out, stable_at_max_arr
+
+
+def _merge(W, F, add_i, add_w, add_f):
+    """Insert points (speed index, w, log rho) into the padded, sorted rows of ``W``, ``F``."""
+    n_speed = W.shape[0]
+    cnt = np.bincount(add_i, minlength=n_speed)
+    k_new = int(cnt.max())
+    Wn = np.full((n_speed, k_new), np.inf)
+    Fn = np.full((n_speed, k_new), np.nan)
+    o = np.argsort(add_i, kind="stable")
+    ai = add_i[o]
+    start = np.concatenate([[0], np.cumsum(cnt)[:-1]])
+    col = np.arange(ai.size) - start[ai]
+    Wn[ai, col] = add_w[o]
+    Fn[ai, col] = add_f[o]
+    W2 = np.concatenate([W, Wn], axis=1)
+    F2 = np.concatenate([F, Fn], axis=1)
+    srt = np.argsort(W2, axis=1, kind="stable")
+    W2 = np.take_along_axis(W2, srt, axis=1)
+    F2 = np.take_along_axis(F2, srt, axis=1)
+    dup = np.zeros_like(W2, bool)
+    with np.errstate(invalid="ignore"):
+        dup[:, 1:] = np.isfinite(W2[:, 1:]) & ~(W2[:, 1:] - W2[:, :-1] > 0)
+    if dup.any():
+        W2[dup], F2[dup] = np.inf, np.nan
+        srt = np.argsort(W2, axis=1, kind="stable")
+        W2 = np.take_along_axis(W2, srt, axis=1)
+        F2 = np.take_along_axis(F2, srt, axis=1)
+    keep = np.isfinite(W2).any(axis=0)
+    return W2[:, keep], F2[:, keep]
+
+
+def _scan(ev, n_speed, depth_max, n_scan):
+    """The adaptive depth scan of :func:`_find_boundaries`, vectorised over speeds.
+
+    Returns ``W, F`` of shape ``(n_speed, K)``: sorted depths (m; ``inf`` padding) and
+    ``log rho`` (NaN padding).
+    """
     base = np.linspace(0.0, depth_max, n_scan + 1)
     base[0] = depth_max * 1e-9
     f0 = getattr(ev, "log_rho_at_zero", None)
@@ -354,64 +416,45 @@ def _find_boundaries(ev, n_speed, depth_max, n_scan, rtol, max_iter=60):
     ii = np.repeat(np.arange(n_speed), base.size - first)
     ww = np.tile(base[first:], n_speed)
     rho, _ = ev(ii, ww)
-    fs = np.log(np.maximum(rho, 1e-300)).reshape(n_speed, base.size - first)
+    F = np.log(np.maximum(rho, 1e-300)).reshape(n_speed, base.size - first)
     if first:
-        fs = np.concatenate([f0[:, None], fs], axis=1)
-    W = [base.copy() for _ in range(n_speed)]
-    F = list(fs)
-    for _level in range(12):
+        F = np.concatenate([f0[:, None], F], axis=1)
+    W = np.tile(base, (n_speed, 1))
+    rows = np.arange(n_speed)
+    for level in range(12):
         add_i, add_w = [], []
-        for i in range(n_speed):
-            w, f = W[i], F[i]
-            if f[0] < 0 and f[1] > 0 and w[1] > depth_max * 1e-5 and _level < 8:
-                add_i.append(i)
-                add_w.append(w[1] / 4)
-            if _level < 3 and f.size >= 3:
-                d = np.maximum(np.abs(f[:-2] - f[1:-1]), np.abs(f[2:] - f[1:-1]))
-                j = np.nonzero((((f[1:-1] < f[:-2]) & (f[1:-1] < f[2:]) & (f[1:-1] > 0))
-                                | ((f[1:-1] > f[:-2]) & (f[1:-1] > f[2:]) & (f[1:-1] < 0)))
-                               & (np.abs(f[1:-1]) < d))[0] + 1
-                for jj in j:
-                    add_i += [i, i]
-                    add_w += [0.5 * (w[jj - 1] + w[jj]), 0.5 * (w[jj] + w[jj + 1])]
-            if _level < 2:
-                # bisect near-marginal intervals twice: reveals several roots in one bracket
-                near = ((np.sign(f[:-1]) != np.sign(f[1:])) | (np.minimum(np.abs(f[:-1]), np.abs(f[1:])) < 0.05)) \
-                    & (np.diff(w) > depth_max / (3 * n_scan))
-                for jj in np.nonzero(near)[0]:
-                    add_i.append(i)
-                    add_w.append(0.5 * (w[jj] + w[jj + 1]))
-        if not add_i:
+        valid = np.isfinite(W)
+        if level < 8:       # (a) towards zero while the first scan point is unstable
+            a = (F[:, 0] < 0) & (F[:, 1] > 0) & (W[:, 1] > depth_max * 1e-5)
+            add_i.append(rows[a])
+            add_w.append(W[a, 1] / 4)
+        if level < 3 and W.shape[1] >= 3:   # (b) near-extrema that may hide an island
+            fl, fc, fr = F[:, :-2], F[:, 1:-1], F[:, 2:]
+            okj = valid[:, 2:]
+            d = np.maximum(np.abs(fl - fc), np.abs(fr - fc))
+            with np.errstate(invalid="ignore"):
+                ext = okj & ((((fc < fl) & (fc < fr) & (fc > 0)) | ((fc > fl) & (fc > fr) & (fc < 0)))
+                             & (np.abs(fc) < d))
+            si, j = np.nonzero(ext)
+            j = j + 1
+            add_i += [si, si]
+            add_w += [0.5 * (W[si, j - 1] + W[si, j]), 0.5 * (W[si, j] + W[si, j + 1])]
+        if level < 2:       # (c) bisect near-marginal intervals (several roots in one bracket)
+            okp = valid[:, 1:] & valid[:, :-1]
+            with np.errstate(invalid="ignore"):
+                near = okp & ((np.sign(F[:, :-1]) != np.sign(F[:, 1:]))
+                              | (np.minimum(np.abs(F[:, :-1]), np.abs(F[:, 1:])) < 0.05)) \
+                    & (W[:, 1:] - W[:, :-1] > depth_max / (3 * n_scan))
+            si, j = np.nonzero(near)
+            add_i.append(si)
+            add_w.append(0.5 * (W[si, j] + W[si, j + 1]))
+        add_i = np.concatenate(add_i).astype(int) if add_i else np.zeros(0, int)
+        if add_i.size == 0:
             break
-        add_i, add_w = np.asarray(add_i), np.asarray(add_w)
+        add_w = np.concatenate(add_w)
         r_new, _ = ev(add_i, add_w)
-        f_new = np.log(np.maximum(r_new, 1e-300))
-        for i in np.unique(add_i):
-            sel = add_i == i
-            w = np.concatenate([W[i], add_w[sel]])
-            f = np.concatenate([F[i], f_new[sel]])
-            o = np.argsort(w)
-            keep = np.concatenate([[True], np.diff(w[o]) > 0])
-            W[i], F[i] = w[o][keep], f[o][keep]
-    s_l, lo_l, hi_l, flo_l, fhi_l = [], [], [], [], []
-    for i in range(n_speed):
-        w, f = W[i], F[i]
-        g = np.nonzero(np.sign(f[:-1]) != np.sign(f[1:]))[0]
-        s_l.append(np.full(g.size, i))
-        lo_l.append(w[g])
-        hi_l.append(w[g + 1])
-        flo_l.append(f[g])
-        fhi_l.append(f[g + 1])
-    s_idx = np.concatenate(s_l).astype(int)
-    lo, hi = np.concatenate(lo_l), np.concatenate(hi_l)
-    flo, fhi = np.concatenate(flo_l), np.concatenate(fhi_l)
-    stable_at_max_arr = np.array([F[i][-1] < 0 for i in range(n_speed)])
-    direction = np.where(fhi > flo, 1, -1)
-    root, mu = _illinois(ev, s_idx, lo, hi, flo, fhi, rtol, depth_max, max_iter)
-    out = [[] for _ in range(n_speed)]
-    for k in range(root.size):
-        out[s_idx[k]].append((root[k], mu[k], direction[k]))
-    return out, stable_at_max_arr
+        W, F = _merge(W, F, add_i, add_w, np.log(np.maximum(r_new, 1e-300)))
+    return W, F
 
 
 def _illinois(ev, s_idx, lo, hi, flo, fhi, rtol, depth_max, max_iter=60, mu_lo=None, mu_hi=None):
@@ -679,7 +722,7 @@ def estimate_cost(model: RegenerativeModel, n_evaluations: int, method: str, ord
 
 
 def lobes(model: RegenerativeModel, speeds_rpm, depth_max_m: float, method: str = "spectral",
-          order: int | None = None, n_scan: int = 8, rtol: float = 1e-5,
+          order: int | None = None, n_scan: int = 8, rtol: float | None = None,
           reference_frequency_hz: float | None = None, tol: float = 5e-3,
           error_control: bool = True) -> LobesResult:
     """Stability lobe diagram by root-finding on the depth at each speed.
@@ -702,9 +745,9 @@ def lobes(model: RegenerativeModel, speeds_rpm, depth_max_m: float, method: str 
         Initial depth scan intervals used to bracket the boundaries; the scan is refined
         adaptively near zero and around sampled near-crossings (islands thinner than about
         ``depth_max_m / n_scan`` that do not show in the samples may still be missed).
-    rtol : float
+    rtol : float, optional
         Relative tolerance of the root-finding on each critical depth (the discretisation
-        error is separate: see ``order``).
+        error is separate: see ``tol``); default ``tol / 20`` (1e-5 without error control).
     reference_frequency_hz : float, optional
         Chatter frequencies are reported as the family member nearest to this frequency (Hz);
         default: the lowest natural frequency of the structure.
@@ -733,11 +776,13 @@ def lobes(model: RegenerativeModel, speeds_rpm, depth_max_m: float, method: str 
     speeds = _check_grid(speeds_rpm, depth_max_m)
     if int(n_scan) != n_scan or n_scan < 2:
         raise ParameterError(message("'n_scan'", "an integer >= 2", n_scan, "give e.g. n_scan=24."))
-    if not (0 < rtol < 0.1):
-        raise ParameterError(message("'rtol'", "a number in (0, 0.1)", rtol, "give e.g. 1e-6."))
     if isinstance(tol, bool) or not isinstance(tol, (int, float, np.floating)) or not (0 < tol < 1):
         raise ParameterError(message("The lobe tolerance 'tol'", "a number in (0, 1) (relative "
                                      "error of the critical depth)", tol, "give e.g. tol = 0.005."))
+    if rtol is None:
+        rtol = min(float(tol), 0.1) / 20.0 if error_control else 1e-5
+    if not (0 < rtol < 0.1):
+        raise ParameterError(message("'rtol'", "a number in (0, 0.1)", rtol, "give e.g. 1e-6."))
     # about 20 evaluations per speed (scan + refinement) on the bundled configs
     estimate_cost(model, speeds.size * (int(n_scan) + 12), method, order,
                   f"The stability lobes of '{model.name}' ({speeds.size} speeds)")
@@ -750,7 +795,10 @@ def lobes(model: RegenerativeModel, speeds_rpm, depth_max_m: float, method: str 
             okb = [[True] * len(v) for v in found]
             orders = np.full(speeds.size, -1)
         else:
-            ev = _evaluator(model, speeds, method, order)
+            cache: dict = {}
+            # with error control the automatic order may start lower (4 intervals on short
+            # cuts): the second resolution raises it where the estimate asks for it
+            ev = _evaluator(model, speeds, method, order, cache, 4 if error_control else 6)
             rt0 = max(rtol, tol / 10.0) if error_control else rtol
             found, stable_at_max = _find_boundaries(ev, speeds.size, float(depth_max_m), int(n_scan), rt0)
             n_eval = ev.n_eval
@@ -759,7 +807,7 @@ def lobes(model: RegenerativeModel, speeds_rpm, depth_max_m: float, method: str 
                 counter = [0]
 
                 def make_ev(idx, o):
-                    e = _evaluator(model, speeds[idx], method, o)
+                    e = _evaluator(model, speeds[idx], method, o, cache)
                     counter.append(e)
                     return e
 
