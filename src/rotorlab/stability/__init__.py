@@ -9,7 +9,12 @@ spectral            Chebyshev collocation of the monodromy operator (periodic sy
                     of the infinitesimal generator (autonomous systems, Breda et al. 2005)
 tlusty              exact Tlusty-Tobias lobes and D-subdivision for single-delay systems
 lobes               lobe diagrams by root-finding on depth, multipliers, stability maps
+adaptive            error control: every boundary / multiplier at a second resolution,
+                    refined to a tolerance (a-posteriori estimate; floquet_label uses it)
 frf_fit             modal parameters from measured FRFs
+frf_io              tap-test FRF readers: CSV with units, UFF 58 (optional pyuff)
+frf_lobes           zeroth-order frequency-domain lobes from an FRF (Tlusty-Tobias;
+                    Altintas & Budak 1995 for milling)
 fractional          Oustaloup approximation of s^lambda (band in Hz; the one implementation
                     lives in rotorlab.control.fractional)
 benchmark_models    the standard milling and turning test cases of the literature
