@@ -66,3 +66,11 @@ def test_contract_and_errors():
     with pytest.raises(ParameterError, match="two classes"):
         clf.fit(np.zeros((4, 1, 8, 8)), [0, 0, 0, 0])
     assert confusion_matrix([1, 2, 2], [2, 2, 1], [1, 2]).tolist() == [[0, 1], [1, 1]]
+
+
+def test_image_too_small_for_the_network():
+    # Reference: three 2x2 max-pooling blocks need a side of at least 2**3 = 8 pixels.
+    pytest.importorskip("torch")
+    X = np.zeros((4, 1, 6, 6), np.float32)
+    with pytest.raises(ShapeError, match="at least 8 x 8"):
+        ChatterCNN(channels=(4, 4, 4), epochs=1).fit(X, [0, 1, 0, 1])

@@ -83,8 +83,10 @@ def _report(cfg, config: Path, summary, plots, regs, C, stage: Path) -> None:
         rep.figure(fig, f"{n:g} rpm, {1e3 * w:g} mm: feed displacement, STFT, tool locus.")
         plt.close(fig)
     if summary.get("regulation") is not None:
-        rep.section("Spindle-speed regulation", "Chattering cuts moved to the nearest lobe pocket stable "
-                    f"at {1 + cfg.regulate.margin:g} x the depth, then verified by simulation.")
+        rep.section("Spindle-speed regulation", "Each chattering cut regulated in one simulation: chatter "
+                    "detected, a speed chosen stable at "
+                    f"{1 + cfg.regulate.margin:g} x the depth with +-{100 * cfg.regulate.speed_margin:g} % speed room "
+                    f"for fn +-{100 * cfg.regulate.fn_tolerance:g} %, the spindle ramped, the end of the record checked.")
         rows = summary["regulation"]
         if rows:
             rep.table([{"speed (rpm)": r["speed_rpm"], "depth (mm)": 1e3 * r["depth_m"],
@@ -92,9 +94,11 @@ def _report(cfg, config: Path, summary, plots, regs, C, stage: Path) -> None:
                         "simulated after": r.get("verdict_after", "-"), "p-p before (um)": r["ptp_before_um"],
                         "p-p after (um)": r.get("ptp_after_um")} for r in rows])
             for (n, w), r in regs.items():
-                axes = r.plot()
-                rep.figure(axes[0].figure, f"{n:g} rpm, {1e3 * w:g} mm: lobes and new speed; x before/after.")
-                plt.close(axes[0].figure)
+                ax = r.plot()
+                rep.figure(ax.figure, f"{n:g} rpm, {1e3 * w:g} mm, one simulation: x and spindle speed "
+                           "(dotted: detection and speed command).")
+                plt.close(ax.figure)
+                rep.text(" | ".join(r.summary()["report"]))
         else:
             rep.text("No chattering cut: nothing to regulate.")
     if summary.get("cnn") is not None:
@@ -204,6 +208,10 @@ def register(app: typer.Typer) -> None:
                 line += (f" -> {r['new_speed_rpm']:.0f} rpm ({r['new_speed_floquet']}"
                          f"{', suppressed' if r['suppressed'] else ''})")
             typer.echo(line)
+        for r in s["regulation"] or []:
+            typer.echo(f"regulation {r['speed_rpm']:g} rpm, {1e3 * r['depth_m']:g} mm:")
+            for ln in r["report"][1:]:
+                typer.echo(f"  {ln}")
         if s["cnn"] is not None:
             acc = s["cnn"]["test_accuracy"]
             typer.echo(f"cnn {s['cnn']['image']}: held-out accuracy "

@@ -120,7 +120,8 @@ class CutSpec(Spec):
 
 
 class RegulateSpec(Spec):
-    """Spindle-speed regulation of the chattering cuts (:func:`~rotorlab.machining.speed_regulation.regulate_speed`).
+    """Spindle-speed regulation of the chattering cuts, closed loop in one simulation each
+    (:func:`~rotorlab.machining.speed_regulation.regulate_closed_loop`).
 
     Parameters
     ----------
@@ -133,9 +134,17 @@ class RegulateSpec(Spec):
     n_speeds : int
         Lobe speeds in the window.
     choose : {"min_vibration", "peak"}
-        Speed inside the pocket: least simulated vibration, or the lobe peak.
+        Used by the open-loop :func:`~rotorlab.machining.speed_regulation.regulate_speed` only.
     n_candidates : int
-        Candidate speeds simulated with ``choose = "min_vibration"``.
+        Used by the open-loop regulation only.
+    speed_margin : float
+        Required room, relative (-), inside the part of the pocket stable for all three natural
+        frequencies (closed loop; see :func:`~rotorlab.machining.speed_regulation.choose_speed`).
+    fn_tolerance : float
+        Natural-frequency error the chosen speed must survive, relative (-) (closed loop).
+    feed_ramp_s : float
+        Feed ramp from zero at the start of the regulated cut (s); the thesis experiment reaches
+        0.1 mm/rev in 4 s.
     """
 
     enabled: bool = True
@@ -144,6 +153,9 @@ class RegulateSpec(Spec):
     n_speeds: Annotated[int, Field(ge=5, le=2001)] = 241
     choose: Literal["min_vibration", "peak"] = "min_vibration"
     n_candidates: Annotated[int, Field(ge=1, le=50)] = 7
+    speed_margin: Annotated[float, Field(ge=0, lt=0.5)] = 0.005
+    fn_tolerance: Annotated[float, Field(ge=0, lt=0.5)] = 0.01
+    feed_ramp_s: Annotated[float, Unit("s"), Field(ge=0, le=30)] = 0.0
 
 
 class CNNSpec(Spec):

@@ -5,8 +5,8 @@ For a :class:`~rotorlab.machining.chatter_config.ChatterConfig` it simulates eve
 class of the dominant Floquet multiplier (eq 9.14, :func:`~rotorlab.machining.milling_sim.
 floquet_label`), computes the indicators of :mod:`rotorlab.signal.indicators` on the measured
 channels (once-per-revolution section, dominant chatter frequency, HHT band), regulates the
-spindle speed of the chattering cuts (:func:`~rotorlab.machining.speed_regulation.regulate_speed`,
-optional ``[regulate]``) and trains and scores the CNN of :mod:`rotorlab.ml` on a simulated grid
+spindle speed of the chattering cuts, each in one closed-loop simulation
+(:func:`~rotorlab.machining.speed_regulation.regulate_closed_loop`, optional ``[regulate]``) and trains and scores the CNN of :mod:`rotorlab.ml` on a simulated grid
 (optional ``[cnn]``, needs torch). Nothing is written: ``rotorlab chatter`` saves the results.
 """
 
@@ -145,24 +145,32 @@ def _cuts(cfg) -> tuple[list[dict], dict, dict]:
 
 
 def _regulate(cfg, entries) -> tuple[list[dict], dict]:
-    """Regulate the speed of every chattering cut; the new speed's Floquet class is added."""
+    """Regulate every chattering cut in one closed-loop simulation each; the new speed's Floquet class is added."""
     from rotorlab.machining.milling_sim import floquet_label
-    from rotorlab.machining.speed_regulation import regulate_speed
+    from rotorlab.machining.speed_regulation import regulate_closed_loop
 
     reg = cfg.regulate
     out, results = [], {}
     todo = [e for e in entries if e["chatter"]]
     for e in _progress(todo, "regulation"):
         n, w = e["speed_rpm"], e["depth_m"]
-        r = regulate_speed(cfg.milling, n, w, window=reg.window, n_speeds=reg.n_speeds, margin=reg.margin,
-                           duration_s=cfg.cut.duration, feed_per_tooth_m=cfg.cut.feed_per_tooth,
-                           choose=reg.choose, n_candidates=reg.n_candidates)
-        s = r.summary()
-        new = float(s["new_speed_rpm"])
-        s["moved"] = new != n
+        r = regulate_closed_loop(cfg.milling, n, w, duration_s=max(cfg.cut.duration, 2.5),
+                                 window=reg.window, n_speeds=min(reg.n_speeds, 161), depth_margin=reg.margin,
+                                 speed_margin=reg.speed_margin, fn_tolerance=reg.fn_tolerance,
+                                 feed_ramp_s=reg.feed_ramp_s, snr_db=cfg.cut.snr_db if cfg.cut.snr_db else 20.0)
+        rs = r.summary()
+        new = float(rs["final_speed_rpm"])
+        ch = rs["choice"] or {}
+        s = {"speed_rpm": n, "depth_m": w, "new_speed_rpm": new, "moved": new != n,
+             "pocket_rpm": ch.get("pocket_rpm"), "speed_margin": ch.get("speed_margin"),
+             "depth_margin": ch.get("depth_margin"), "fn_check": ch.get("check"), "why": ch.get("why", []),
+             "detected": rs["detected"], "events": rs["events"], "verdict_before": e["verdict"],
+             "verdict_after": rs["signal_class_end"], "chatter_after": rs["chatter_end"],
+             "suppressed": rs["suppressed"], "ptp_before_um": rs["ptp_before_um"], "ptp_after_um": rs["ptp_end_um"],
+             "forced_vibration_flag": rs.get("forced_vibration_flag", False), "report": rs["report"]}
         s["new_speed_floquet"] = floquet_label(cfg.milling, new, w)["label"] if s["moved"] else e["verdict"]
         s["file"] = f"regulation_{cut_tag(n, w)}.nc"
-        e["regulation"] = {"new_speed_rpm": new, "suppressed": s.get("suppressed", False),
+        e["regulation"] = {"new_speed_rpm": new, "suppressed": s["suppressed"],
                            "new_speed_floquet": s["new_speed_floquet"]}
         out.append(s)
         results[(n, w)] = r
@@ -186,8 +194,8 @@ def _split(y, fraction: float, rng) -> np.ndarray:
 def _cnn(cfg, workers: int) -> tuple[dict, np.ndarray]:
     """Simulate the grid, train on the stratified training part, score the held-out part."""
     from rotorlab.ml.chatter_dataset import dataset_arrays, simulate_dataset
-    from rotorlab.ml.features import SIGNAL_CLASSES as LABELS
     from rotorlab.ml.cnn import ChatterCNN, confusion_matrix
+    from rotorlab.ml.features import SIGNAL_CLASSES as LABELS
 
     c, cut = cfg.cnn, cfg.cut
     _log.info("simulating the CNN grid (%d x %d points)...", len(c.depths), len(c.speeds_rpm))
@@ -242,7 +250,10 @@ def run_chatter_study(cfg, workers: int = 1) -> ChatterStudy:
     summary: dict = {"spec": cfg.to_dict()}
     warn = []
     if use_reg and (cfg.cut.contact != "fly_over" or cfg.cut.sample_rate_hz != 20000.0):
-        warn.append("the regulation's detection and verification runs use the fly-over model at 20 kHz")
+        warn.append("the regulation's closed-loop runs use the fly-over model at 20 kHz")
+    if use_reg and (cfg.regulate.choose != "min_vibration" or cfg.regulate.n_candidates != 7):
+        warn.append("[regulate] choose / n_candidates are not used by the closed-loop regulation (the speed is the "
+                    "middle of the robust part of the pocket)")
     entries, sims, measured = _cuts(cfg)
     summary["cuts"] = entries
     summary["verdicts"] = {f"{e['speed_rpm']:g} rpm, {1e3 * e['depth_m']:g} mm": e["verdict"]

@@ -214,7 +214,7 @@ def _scaled(spec: MillingSpec, fn_factor: float) -> MillingSpec:
 
 
 def choose_speed(spec: MillingSpec, speed_rpm: float, depth_m: float, *, window: float = 0.3,
-                 n_speeds: int = 161, depth_margin: float = 0.1, speed_margin: float = 0.01,
+                 n_speeds: int = 161, depth_margin: float = 0.1, speed_margin: float = 0.005,
                  fn_tolerance: float = 0.01) -> dict[str, Any]:
     """A new spindle speed with margin in speed and depth, robust to the natural frequency.
 
@@ -242,7 +242,9 @@ def choose_speed(spec: MillingSpec, speed_rpm: float, depth_m: float, *, window:
     depth_margin : float
         Required depth margin (-).
     speed_margin : float
-        Required distance to the pocket edges, relative (-).
+        Required room, relative (-), to the edges of the part of the pocket that is stable for all
+        three natural frequencies (the fn error already shifts the lobes by about +-fn_tolerance in
+        speed, so the room to the nominal pocket edges is about fn_tolerance + speed_margin).
     fn_tolerance : float
         Relative natural-frequency error the choice must survive (-).
 

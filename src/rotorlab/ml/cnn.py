@@ -186,6 +186,12 @@ class ChatterCNN:
         if self.classes_.size < 2:
             raise ParameterError(message("The labels 'y'", "at least two classes", self.classes_.tolist(),
                                          "include examples of every class."))
+        need = 2 ** len(tuple(self.channels))
+        if min(Xa.shape[2:]) < need:
+            raise ShapeError(message("The image size", f"at least {need} x {need} pixels for "
+                                     f"{len(tuple(self.channels))} pooling blocks (each halves the side)",
+                                     f"{Xa.shape[2]} x {Xa.shape[3]}", f"make images of size >= {need} or use fewer "
+                                     "channels blocks."))
         self.n_channels_ = Xa.shape[1]
         self.image_shape_ = tuple(Xa.shape[2:])
         n_threads = torch.get_num_threads()
