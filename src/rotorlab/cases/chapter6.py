@@ -16,7 +16,10 @@ docstrings of :mod:`rotorlab.machining.ballscrew.model` and ``.control``):
 * the trajectories' durations (2 s for the abrupt 150 mm move, 4 s for the full travel) and
   the cutting-force amplitude (200 N, half-immersion one-tooth pulses) are not given; only
   ratios between controllers are compared with the thesis's absolute errors;
-* no motor saturation is modelled: a tracking error above 10 mm counts as loss of stability.
+* the continuous LPV runs have no motor saturation (a tracking error above 10 mm counts as
+  loss of stability); the sampled runs (:mod:`rotorlab.machining.ballscrew.sampled`) add a
+  10 kHz Tustin controller, a 3.8 N m torque limit (not given in the thesis) and the encoders
+  of sec. 6.4 (100 nm linear, 0.001 deg rotary, speed by differencing the angle).
 """
 
 from __future__ import annotations
@@ -56,6 +59,10 @@ def _bands(b) -> str:
                      for lo, hi in b)
 
 
+def _stab(v) -> str:
+    return "stable" if v["all_stable"] else f"{v['fraction_stable']:.0%} stable"
+
+
 def _row(fig, qty, thesis, ours, tol, ok, why="", qualitative=False):
     status = "qualitative" if qualitative else ("agrees" if ok else "differs")
     return ValidationRow(fig, qty, thesis, ours, tol, status, why)
@@ -93,14 +100,46 @@ def _rows(s: dict) -> list[ValidationRow]:
                      "; ".join(f"{k}: {v[0]:.0f}-{v[-1]:.0f}" for k, v in xo.items()),
                      "first crossover within 25 %", abs(xo["P-PI"][0] / 40 - 1) <= 0.25
                      and abs(xo["hybrid"][0] / 75 - 1) <= 0.25, ""))
-    rows.append(_row("Sec. 6.5.1", "stability margins (modulus margin 1/Ms, phase margin)",
-                     "controllers tuned to similar margins (Ms 1.5-2 in industry)",
-                     "; ".join(f"{k}: Ms {d[k]['peak_sensitivity']:.2f}, PM "
-                               f"{d[k]['phase_margin_deg']:.0f} deg" for k in
-                               ("P-PI", "LSDP low", "LSDP high", "hybrid")),
-                     "qualitative", False, "The thesis gains give Ms up to 2.8 on our model "
-                     "(the lightly damped 210 Hz mode); we keep the thesis gains.",
+    sv = s["servo"]
+    nomv, rng = sv["nominal"], sv["over_range"]
+    rows.append(_row("Sec. 6.5.1", "margins at 20 mm / 25 kg: Ms, Mt, signed phase margin, "
+                     "delay margin", "controllers tuned to similar margins (Ms 1.5-2 in industry)",
+                     "; ".join(f"{k}: Ms {v['peak_sensitivity']:.2f}, Mt "
+                               f"{v['peak_complementary']:.2f}, PM {v['phase_margin_deg']:+.0f} "
+                               f"deg, delay {1e3 * v['delay_margin_s']:.2f} ms"
+                               for k, v in nomv.items()),
+                     "qualitative", False, "PM keeps the sign of the phase (negative: the "
+                     "loop is conditionally stable at that crossover, lightly damped mode); delay "
+                     "margin = min over crossovers of (PM mod 360)/omega.", qualitative=True))
+    tu = sv["ppi_tuning"]
+    rows.append(_row("Sec. 6.3.1 / 6.5.1", f"P-PI tuned by a routine to Ms <= {tu['target_ms']:g} "
+                     "over 25-45 kg, 20-920 mm", "gains 'determined by optimisation'; Ms 1.5-2",
+                     f"tuned: Kp1' {tu['kp1_outer_per_s']:.0f} 1/s, Kp2 {tu['kp2_N_s_per_m']:.0f}"
+                     f", Ki {tu['ki_N_per_m']:.0f} -> worst Ms {tu['worst_ms']:.2f}; thesis gains: "
+                     f"worst Ms {tu['thesis']['worst_ms']:.2f}", f"worst Ms <= {tu['target_ms']:g}",
+                     tu["worst_ms"] <= tu["target_ms"] * 1.001,
+                     "Largest outer gain meeting the Ms target on every grid plant (bisection per "
+                     "Kp2 on a log grid, Ki/Kp2 at the thesis ratio); the thesis gains miss "
+                     "the industrial margin on our model."))
+    rows.append(_row("Sec. 6.5", "frequency-domain results over the whole range (3 masses x "
+                     "grid positions): stable / worst Ms / worst signed PM / worst delay margin",
+                     "PPI robust; fixed LSDP not; IGSLS stable over the range",
+                     "; ".join(f"{k}: {_stab(v)}"
+                               f", Ms {v['worst_peak_sensitivity']:.2f}, PM "
+                               f"{v['worst_phase_margin_deg']:+.0f}, "
+                               f"{1e3 * v['worst_delay_margin_s']:.2f} ms"
+                               for k, v in rng.items()),
+                     "qualitative", False, "Worst values over the stable points.",
                      qualitative=True))
+    hs = rng["hybrid IGSLS"].get("slowest_pole_per_s", float("nan"))
+    hn = nomv["hybrid"]["slowest_pole_per_s"]
+    rows.append(_row("Sec. 6.3.3", "slowest closed-loop pole of the hybrids (1/s) and its "
+                     "settling time (4 tau)", "not discussed",
+                     f"hybrid (P-PI + LSDP) {hn:.4f} (4 tau = {-4 / hn / 60:.1f} min); hybrid "
+                     f"IGSLS worst {hs:.4f}", "shown", True,
+                     "The P-PI's integrator and the shaping weight's pole (-0.11 1/s) combine "
+                     "into a slow mode: the last micrometres settle over minutes; the time "
+                     "windows of the figures are shorter.", qualitative=True))
     fr = s["disturbance_frf"]
     best = min(("P-PI", "LSDP low", "hybrid"), key=lambda k: fr[k]["peak_compliance_um_per_N"])
     rows.append(_row("Sec. 6.5.1 (eq 6.21)", "peak carriage compliance x2/d2 (um/N)",
@@ -170,14 +209,23 @@ def _rows(s: dict) -> list[ValidationRow]:
     me = rb["IGSLS mass estimate"]
     upto = ("unstable from the first position" if me["stable_up_to_m"] is None
             else f"stable up to c = {1e3 * me['stable_up_to_m']:.0f} mm")
+    mt = sv["mass_tolerance"]
     rows.append(_row("Sec. 6.5.2", f"IGSLS scheduled with a {me['estimated_kg']:g} kg estimate on "
                      f"a {me['true_kg']:g} kg carriage", "closed loop stays stable",
                      f"stable: {me['all_stable']} ({upto})", "stable at all positions",
                      me["all_stable"],
-                     "Eigenvalue check: the 30 kg design puts its internal model's resonance "
-                     "below the true 25 kg one (195 vs 210 Hz at 20 mm) and the lightly damped "
-                     "mode goes unstable (also with 1-5 % transmission damping); the reverse "
-                     "error (25 kg design on 30 kg) is stable up to ~410 mm."))
+                     "Closed-loop eigenvalues with the plant frozen along the screw; the "
+                     "tolerated estimate errors are in the next row."))
+    rows.append(_row("Sec. 6.5.2", "mass-estimate error each scheduled controller tolerates "
+                     "(stability, worst over 25-45 kg and the positions)",
+                     "stable with a 30 kg estimate of a 25 kg carriage",
+                     "; ".join(f"{k}: {v['over_percent']:+.1f} % over / -{v['under_percent']:.1f} "
+                               f"% under (worst at {v['worst_point']['mass_kg']:g} kg, "
+                               f"{1e3 * v['worst_point']['position_m']:.0f} mm)"
+                               for k, v in mt.items()), "tolerance >= +20 % (30 on 25 kg)",
+                     all(v["over_percent"] >= 20 for v in mt.values()),
+                     "Bisection on the estimate from the true mass per (mass, position); "
+                     "estimates stay in the scheduled range (the spec refuses others)."))
     t = s["travel"]
     ratio = t["hybrid IGSLS"]["max_error_um"] / t["P-PI"]["max_error_um"]
     tr = THESIS_TRAVEL_UM[1] / THESIS_TRAVEL_UM[0]
@@ -196,11 +244,45 @@ def _rows(s: dict) -> list[ValidationRow]:
                      "As for Figure 6.8: the loop-shaping loop alone has the higher "
                      "low-frequency gain in our model."))
     mm = s["mass_estimate"]
-    rows.append(_row("Sec. 6.1", "carriage mass estimated from the transient (kg)",
-                     "sufficient accuracy", f"{mm['estimated_kg']:.2f} (true {mm['true_kg']:g})",
+    rows.append(_row("Sec. 6.1", "carriage mass estimated from the transient, offline (kg)",
+                     "sufficient accuracy", f"{mm['estimated_kg']:.2f} (true {mm['true_kg']:g})"
+                     + (f"; CLIPPED to {mm['scheduled_kg']:.2f} for the schedule"
+                        if mm["clipped"] else ""),
                      "within 5 %", abs(mm["estimated_kg"] / mm["true_kg"] - 1) <= 0.05,
                      "Least squares on the rigid-body sum of eq 6.6 over the first 0.3 s of the "
                      "P-PI move (simulated, noise-free signals)."))
+    if "sampled" in s:
+        sp = s["sampled"]
+        oe = sp["mass_estimate"]
+        ct = oe["convergence_time_s"]
+        rows.append(_row("Sec. 6.1", "online (recursive least squares) mass estimate on noisy, "
+                         "quantised signals: final value and convergence time", "sufficient "
+                         "accuracy", f"{oe['estimate_kg']:.2f} kg (true {oe['true_kg']:g}); within "
+                         f"{100 * oe['band']:.0f} % from {'never' if ct is None else f'{ct:.3f} s'}",
+                         "within 5 %", abs(oe["estimate_kg"] / oe["true_kg"] - 1) <= 0.05,
+                         f"Sampled P-PI move, encoders quantised, torque noise "
+                         f"{oe['torque_noise_Nm']:g} N m; integrated rigid-body sum of eq 6.6."))
+        fsr = sp["sampled_far_start"]
+        rows.append(_row("Sec. 6.5.1", f"sampled loop ({sp['fs_hz'] / 1e3:g} kHz, torque limit "
+                         f"{sp['torque_limit_Nm']:g} N m, encoders 100 nm / 0.001 deg): move from "
+                         "350 mm, tail error p2p (um) / time at the torque limit",
+                         "PPI stable; LSDP unstable, chattering set by the motor's saturation",
+                         "; ".join(f"{k}: {v['tail_error_p2p_um']:.0f} um / "
+                                   f"{v['tail_saturated_fraction']:.0%}" for k, v in fsr.items()),
+                         "a fixed LSDP chatters at the limit, P-PI does not",
+                         fsr["P-PI"]["tail_saturated_fraction"] == 0 and any(
+                             v["tail_saturated_fraction"] > 0.5 for k, v in fsr.items()
+                             if k.startswith("LSDP")),
+                         "Saturation bounds the unstable loop: a limit cycle at the torque limit "
+                         "instead of divergence."))
+        rows.append(_row("Figure 6.9 (experiment)", "sampled loop, milling: torque variation "
+                         "high/low gain LSDP", f"{THESIS_TORQUE_RATIO:.0f}x",
+                         f"{sp['milling_torque_ratio_high_low']:.2f}x (continuous, unlimited: "
+                         f"{tq:.2f}x)", "within a factor 2",
+                         0.5 <= sp["milling_torque_ratio_high_low"] / THESIS_TORQUE_RATIO <= 2.0,
+                         "With the torque limit and encoder quantisation; the gap to the measured "
+                         "ratio remains (cutting-force harmonics and the real drive's "
+                         "high-frequency dynamics are not in the 2-DOF model)."))
     return rows
 
 
@@ -220,7 +302,14 @@ def write_figures(study, report: Report, outdir: Path | None = None) -> None:
             "milling": "Milling at 35.8 Hz tooth passing, feed 3.58 mm/s (Figure 6.9).",
             "far_start": "The same move from 350 mm: fixed loop shaping (sec. 6.5.1).",
             "travel": "Full-travel 7th-order move, LPV plant and scheduled controllers "
-                      "(Figure 6.10)."}
+                      "(Figure 6.10); axis limits from the bounded runs (a diverging run is "
+                      "clipped).",
+            "loop_bode": "Loop gain |L| and its phase, |S| and |T|, encoder-noise-to-torque "
+                         "gain of the controllers at 20 mm, 25 kg.",
+            "sampled_far_start": "Sampled loop with torque limit and quantised encoders: the "
+                                 "move from 350 mm.",
+            "sampled_milling": "Sampled loop with torque limit and quantised encoders: "
+                               "milling at 35.8 Hz."}
     report.section("Figures", None)
     for name, r in study.results.items():
         ax = r.plot()

@@ -283,10 +283,19 @@ class TimeResponse(Result):
         if ax is None:
             _, ax = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
         ds = self.data
+        div = set(ds.attrs["diverged"])
+        ok = [nm for nm in ds["controller"].values.tolist() if nm not in div] or \
+            ds["controller"].values.tolist()
         for nm in ds["controller"].values.tolist():
             d = ds.sel(controller=nm)
-            ax[0].plot(d["time_s"], 1e6 * d["error"], label=nm, lw=0.8)
-            ax[1].plot(d["time_s"], d["torque"], label=nm, lw=0.8)
+            lab = nm + (" (diverged; clipped)" if nm in div else "")
+            ax[0].plot(d["time_s"], 1e6 * d["error"], label=lab, lw=0.8)
+            ax[1].plot(d["time_s"], d["torque"], label=lab, lw=0.8)
+        # a diverging run must not flatten the others: limits from the bounded runs
+        for a, var, sc in ((ax[0], "error", 1e6), (ax[1], "torque", 1.0)):
+            v = np.abs(sc * ds[var].sel(controller=ok).values)
+            top = float(np.nanmax(v)) if np.isfinite(v).any() else 1.0
+            a.set_ylim(-1.3 * top, 1.3 * top)
         ax[0].set_ylabel("tracking error (um)")
         ax[1].set_ylabel("motor torque (N m)")
         ax[1].set_xlabel("time (s)")

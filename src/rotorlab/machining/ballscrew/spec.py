@@ -9,6 +9,7 @@ the milling disturbance of sec. 6.5.  Every quantity is SI inside; a TOML file m
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
@@ -206,6 +207,20 @@ class BallScrewStudySpec(Spec):
         Initial transient excluded from the tracking-error maximum (s); thesis 0.08 s.
     dt : float
         Largest integration step (s); the simulator shortens it for fast closed loops.
+    target_ms : float
+        Peak sensitivity (-) the tuned P-PI meets over the whole (mass, position) range
+        (:func:`rotorlab.machining.ballscrew.servo.tune_ppi`; 1.5-2 in industry).
+    fs_hz : float
+        Sample rate of the discrete controller (Hz); the thesis's DS1103 rate is not given.
+    torque_limit : float
+        Motor torque limit (N m); not given in the thesis (3.8 N m: a 400 W servo's peak).
+    linear_encoder_resolution : float
+        Carriage encoder step (m); thesis sec. 6.4: 100 nm.
+    rotary_encoder_resolution : float
+        Motor encoder step (rad); thesis sec. 6.4: 0.001 deg.
+    torque_noise : float
+        Standard deviation of the torque (current) measurement noise used by the online mass
+        estimate (N m).
     """
 
     drive: BallScrewSpec = BallScrewSpec()
@@ -226,6 +241,12 @@ class BallScrewStudySpec(Spec):
     estimated_mass: Annotated[float, Unit("kg"), Field(gt=0)] = 30.0
     transient_s: Annotated[float, Unit("s"), Field(ge=0)] = 0.08
     dt: Annotated[float, Unit("s"), Field(gt=0, le=1e-3)] = 1e-4
+    target_ms: Annotated[float, Field(gt=1, le=10)] = 1.7
+    fs_hz: Annotated[float, Unit("Hz")] = 10e3
+    torque_limit: Annotated[float, Unit("N*m")] = 3.8
+    linear_encoder_resolution: Annotated[float, Unit("m")] = 100e-9
+    rotary_encoder_resolution: Annotated[float, Unit("rad")] = 1.7453292519943295e-05
+    torque_noise: Annotated[float, Unit("N*m"), Field(ge=0)] = 0.01
 
     @model_validator(mode="after")
     def _check(self):
@@ -247,6 +268,31 @@ class BallScrewStudySpec(Spec):
         if g[-1] > L:
             raise ParameterError(message("control.position_grid", f"<= length = {L:g} m", g[-1],
                                          "keep the grid between the supports."))
+        for name in ("fs_hz", "linear_encoder_resolution", "rotary_encoder_resolution"):
+            v = getattr(self, name)
+            if not v > 0:
+                raise ParameterError(message(f"The quantisation/sampling step '{name}'", "> 0",
+                                             v, "give the encoder resolution (e.g. \"100 nm\", "
+                                             "\"0.001 deg\") or the controller rate (e.g. "
+                                             "\"10 kHz\")."))
+        n = 2 * math.pi / self.drive.lead
+        static = (self.cutting_force * self.immersion * 2 / math.pi
+                  + self.drive.carriage_damping * self.feed_speed) / n
+        if not self.torque_limit > static:
+            raise ParameterError(message("'torque_limit'", f"above the static load torque "
+                                         f"{static:.4g} N m (mean cutting force and feed "
+                                         "friction through the lead)", f"{self.torque_limit:g} "
+                                         "N m", "give the motor's peak torque (e.g. \"3.8 N*m\")"
+                                         " or a smaller cutting_force."))
+        mg = self.control.mass_grid
+        for name, v in (("drive.carriage_mass", self.drive.carriage_mass),
+                        ("estimated_mass", self.estimated_mass)):
+            if not (mg[0] <= v <= mg[-1]):
+                raise ParameterError(message(f"'{name}'", f"inside the scheduled mass range "
+                                             f"control.mass_grid = [{mg[0]:g}, {mg[-1]:g}] kg "
+                                             "(the scheduled controllers do not extrapolate)",
+                                             f"{v:g} kg", "extend control.mass_grid or give a "
+                                             "mass inside it."))
         self._check_size()
         return self
 

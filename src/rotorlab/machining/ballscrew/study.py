@@ -13,9 +13,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rotorlab.control import lti
+from rotorlab.control import lti, pid
 from rotorlab.core.result import Result
 from rotorlab.machining.ballscrew.control import (
+    AxisDesign,
     ScheduledLoopShaping,
     closed_loop,
     design_loop_shaping,
@@ -172,8 +173,7 @@ def run_ballscrew_study(st: BallScrewStudySpec, quick: bool = False) -> BallScre
     mids_m = np.linspace(c.mass_grid[0], c.mass_grid[-1], 2 * len(c.mass_grid) - 1)
     sched_ok = [[_stable(s, m, p, sched.axis(m, p)) for p in fine] for m in mids_m]
     hyb_s_ok = [[_stable(s, m, p, hybrid(ppi, sched.axis(m, p))) for p in fine] for m in mids_m]
-    est = [_stable(s, m0, p, sched.axis(min(st.estimated_mass, c.mass_grid[-1]), p))
-           for p in fine]
+    est = [_stable(s, m0, p, sched.axis(st.estimated_mass, p)) for p in fine]
     rob["IGSLS"] = {"all_stable": bool(np.all(sched_ok)), "fraction_stable": float(np.mean(
         sched_ok)), "masses_kg": mids_m.tolist()}
     rob["hybrid IGSLS"] = {"all_stable": bool(np.all(hyb_s_ok)),
@@ -183,6 +183,35 @@ def run_ballscrew_study(st: BallScrewStudySpec, quick: bool = False) -> BallScre
                                   "stable_up_to_m": _stable_up_to(fine, est)}
     rob["IGSLS gamma_range"] = [float(sched.gamma.min()), float(sched.gamma.max())]
     summ["robustness"] = rob
+    # -- servo view: signed margins, delay margins, Ms/Mt, noise-to-torque, slow poles -------
+    from rotorlab.machining.ballscrew import servo
+
+    tuned = servo.tune_ppi(s, c, st.target_ms)
+    ppi_t = AxisDesign("P-PI tuned", lti.as_ss(pid.cascade_ppi_ss(
+        tuned["kp1_outer_per_s"], tuned["kp2_N_s_per_m"], tuned["ki_N_per_m"])), tuned)
+    sv_axes = [ppi, ppi_t, lo, hi, hyb, hybrid(ppi_t, lo, "hybrid (tuned P-PI)")]
+    gm = [c.mass_grid[0], c.mass_grid[len(c.mass_grid) // 2], c.mass_grid[-1]]
+    gp = np.linspace(c.position_grid[0], c.position_grid[-1], 5 if quick else 10)
+    sv = {"nominal": {}, "over_range": {}, "ppi_tuning": tuned}
+    for a in sv_axes:
+        r = servo.servo_margins(nominal, a)
+        sv["nominal"][a.name] = r
+        sv["over_range"][a.name] = servo.grid_margins(s, lambda _m, _c, a=a: a, gm, gp)
+    sv["over_range"]["IGSLS"] = servo.grid_margins(s, lambda m, p: sched.axis(m, p), gm, gp)
+    sv["over_range"]["hybrid IGSLS"] = servo.grid_margins(
+        s, lambda m, p: hybrid(ppi, sched.axis(m, p)), gm, gp)
+    sv["over_range"]["IGSLS"]["slowest_pole_per_s"] = max(
+        servo.servo_margins(ballscrew_model(s, p, m), sched.axis(m, p))["slowest_pole_per_s"]
+        for m in gm for p in gp[:: max(1, len(gp) // 3)])
+    sv["over_range"]["hybrid IGSLS"]["slowest_pole_per_s"] = max(
+        servo.servo_margins(ballscrew_model(s, p, m), hybrid(ppi, sched.axis(m, p)))
+        ["slowest_pole_per_s"] for m in gm for p in gp[:: max(1, len(gp) // 3)])
+    tm = list(c.mass_grid) if not quick else gm
+    tp = gp if not quick else gp[::2]
+    sv["mass_tolerance"] = {"IGSLS": servo.mass_tolerance(s, sched, tm, tp),
+                            "hybrid IGSLS": servo.mass_tolerance(s, sched, tm, tp, with_ppi=ppi)}
+    summ["servo"] = sv
+    res["loop_bode"] = servo.loop_bode(nominal, [ppi, ppi_t, lo, hi, hyb])
     # -- time responses ------------------------------------------------------------------------
     table_pos = np.linspace(c.position_grid[0], c.position_grid[-1], 46 if quick else 91)
     n_ratio = nominal.n
@@ -216,7 +245,10 @@ def run_ballscrew_study(st: BallScrewStudySpec, quick: bool = False) -> BallScre
     a1, a2 = np.gradient(Y[:, 2], t), np.gradient(Y[:, 3], t)
     m_hat = estimate_carriage_mass(ballscrew_model(s, st.start_position, m0), Y[sel, 4],
                                    0 * t[sel], Y[sel, 2], Y[sel, 3], a1[sel], a2[sel])
-    summ["mass_estimate"] = {"true_kg": m0, "estimated_kg": m_hat}
+    lo_m, hi_m = c.mass_grid[0], c.mass_grid[-1]
+    summ["mass_estimate"] = {"true_kg": m0, "estimated_kg": m_hat,
+                             "scheduled_kg": float(np.clip(m_hat, lo_m, hi_m)),
+                             "clipped": bool(not lo_m <= m_hat <= hi_m)}
     # milling: feed at 3.58 mm/s with the tooth-passing force on the carriage
     mill_ref = lambda tt: st.start_position + st.feed_speed * tt  # noqa: E731
     mill_d = lambda tt: milling_force(tt, st.spindle_speed_hz, st.teeth, st.cutting_force,  # noqa: E731
@@ -244,4 +276,52 @@ def run_ballscrew_study(st: BallScrewStudySpec, quick: bool = False) -> BallScre
     trav = {"P-PI": fixed["P-PI"], "IGSLS": run_sched(False), "hybrid IGSLS": run_sched(True),
             "LSDP low": fixed["LSDP low"]}
     scenario("travel", trav, trav_ref, zero, st.travel_duration + 0.3, st.transient_s)
+    _sampled_scenarios(st, summ, res, {"P-PI": ppi, "LSDP low": lo, "LSDP high": hi,
+                                       "hybrid": hyb}, abrupt_ref, mill_ref, mill_d, quick)
     return BallScrewStudy(summ, res)
+
+
+def _sampled_scenarios(st, summ, res, axes, abrupt_ref, mill_ref, mill_d, quick):
+    """Discrete controller, torque limit and quantised encoders (:mod:`.sampled`)."""
+    from rotorlab.machining.ballscrew import sampled as sm
+
+    s = st.drive
+    m0 = s.carriage_mass
+    fs = st.fs_hz
+    pos = np.linspace(0.01, s.length, 40 if quick else 80)
+    Ad, Bd = sm.plant_tables(s, m0, pos, 1.0 / fs)
+    kw = {"mass": m0, "fs_hz": fs, "torque_limit": st.torque_limit,
+          "linear_encoder_resolution": st.linear_encoder_resolution,
+          "rotary_encoder_resolution": st.rotary_encoder_resolution, "tables": (pos, Ad, Bd)}
+    n_ratio = ballscrew_model(s, st.start_position, m0).n
+    T = st.abrupt_duration
+    out = {"fs_hz": fs, "torque_limit_Nm": st.torque_limit,
+           "linear_encoder_resolution_m": st.linear_encoder_resolution,
+           "rotary_encoder_resolution_rad": st.rotary_encoder_resolution}
+
+    def pack(name, runs, transient):
+        tr = TimeResponse.from_runs(
+            name, {k: (r.t, np.column_stack([r.x, n_ratio * r.torque]), r.bounded, r.r, r.d2)
+                   for k, r in runs.items()}, n_ratio, transient, s)
+        res[name] = tr
+        out[name] = {k: r.metrics(transient) for k, r in runs.items()}
+
+    zero = np.zeros_like
+    far_ref = lambda tt: reference_abrupt(tt, st.unstable_start, min(st.abrupt_distance,  # noqa: E731
+                                          0.99 * s.length - st.unstable_start), T)
+    runs = {k: sm.simulate_sampled(s, a, T + 0.3, far_ref, zero, **kw) for k, a in axes.items()}
+    pack("sampled_far_start", runs, st.transient_s)
+    tm = st.milling_duration
+    runs = {k: sm.simulate_sampled(s, a, tm, mill_ref, mill_d, **kw) for k, a in axes.items()}
+    pack("sampled_milling", runs, min(0.5 * tm, 0.3))
+    mm = out["sampled_milling"]
+    out["milling_torque_ratio_high_low"] = (mm["LSDP high"]["torque_peak_to_peak_Nm"]
+                                            / mm["LSDP low"]["torque_peak_to_peak_Nm"])
+    # online mass estimate on the sampled P-PI abrupt move (noisy, quantised signals)
+    r = sm.simulate_sampled(s, axes["P-PI"], min(T, 1.0), abrupt_ref, zero, **kw)
+    me = sm.recursive_mass_estimate(s, r, mass_true=m0, position=st.start_position,
+                                    torque_noise=st.torque_noise, seed=0)
+    out["mass_estimate"] = {k: me[k] for k in ("estimate_kg", "convergence_time_s", "band")}
+    out["mass_estimate"]["true_kg"] = m0
+    out["mass_estimate"]["torque_noise_Nm"] = st.torque_noise
+    summ["sampled"] = out
