@@ -87,3 +87,31 @@ def test_polytopic_output_feedback_rejects_parameter_dependent_b2():
     P2 = control.ss(P2.A, P2.B * np.array([1, 1, 2.0]), P2.C, P2.D)
     with pytest.raises(ParameterError, match="B2"):
         lpv.polytopic_output_feedback([gen_plant(1.0), P2], 1, 1)
+
+
+def test_output_feedback_certificate_and_pole_bound():
+    # Issue 13: a plant with poles near -1..-3 rad/s must not get controller poles near
+    # -880 rad/s; with a stated closed-loop pole radius the certificate holds and is checked
+    # independently here (numpy only): the common Lyapunov matrix P_cl rebuilt from (X, Y, N)
+    # satisfies A_cl^T P + P A_cl < 0 at interior convex combinations (not only vertices).
+    bound = 30.0
+    verts = [gen_plant(1.0), gen_plant(9.0)]
+    res = lpv.polytopic_output_feedback(verts, 1, 1, pole_bound=bound)
+    chk = res.check_certificate()
+    assert chk["ok"] and chk["region_max_eig"] < 0
+    n = res.X.shape[0]
+    In = np.eye(n)
+    N = In if res.N is None else res.N
+    M = np.linalg.solve(N, (In - res.X @ res.Y).T).T
+    Pi1 = np.block([[res.X, In], [M.T, np.zeros((n, n))]])
+    Pi2 = np.block([[In, res.Y], [np.zeros((n, n)), N.T]])
+    P = np.linalg.solve(Pi1.T, Pi2.T).T
+    P = 0.5 * (P + P.T)
+    assert np.linalg.eigvalsh(P).min() > 0
+    for p in np.linspace(0, 1, 7):
+        K = res.controller([p, 1 - p])
+        cl = lti.closed_loop(gen_plant(p * 1.0 + (1 - p) * 9.0), K, 1, 1)
+        A = np.asarray(cl.A, float)
+        assert np.linalg.eigvalsh(A.T @ P + P @ A).max() < 0
+        assert np.max(np.abs(np.linalg.eigvals(A))) < bound * (1 + 1e-6)
+    assert res.controller_poles_max() < bound
