@@ -110,3 +110,47 @@ def test_contact_models_agree_when_the_tool_never_leaves_the_cut():
            for c in ("fly_over", "thesis", "linear")}
     assert ptp["fly_over"] == pytest.approx(ptp["linear"], rel=0.01)
     assert ptp["thesis"] == pytest.approx(ptp["linear"], rel=0.01)
+
+
+def test_chunked_run_equals_one_run():
+    # Reference: the same integration done at once (the kernel restarts exactly from its histories).
+    from rotorlab.machining.milling_sim import MillingRun
+
+    one = MillingRun(SPEC, 2225.0, 0.6)
+    one.advance(0.6, 2225.0, 3e-3)
+    parts = MillingRun(SPEC, 2225.0, 0.6)
+    for _ in range(6):
+        parts.advance(0.1, 2225.0, 3e-3)
+    a, b = one.arrays(), parts.arrays()
+    n = min(a[0].size, b[0].size)
+    assert np.max(np.abs(a[1][:n] - b[1][:n])) <= 1e-12 * np.max(np.abs(a[1][:n]))
+
+
+def test_speed_ramp_grid_matches_the_angle_integral():
+    # Reference: with the speed linear in time, the angle is omega_a t + (omega_b - omega_a) t^2 / (2 T),
+    # so the time of the last grid point of the ramp follows from the quadratic in closed form.
+    from rotorlab.machining.milling_sim import MillingRun
+
+    run = MillingRun(SPEC, 2400.0, 1.0)
+    run.advance(0.5, 2000.0, 1e-3, speed_to_rpm=2400.0, ramp_s=0.5)
+    t, _, _ = run.arrays()
+    k = int(np.flatnonzero(t <= 0.5)[-1])  # last grid point inside the ramp
+    phi = k * 2 * np.pi / run.steps_per_rev
+    oa, ob = 2 * np.pi * 2000 / 60, 2 * np.pi * 2400 / 60
+    alpha = (ob - oa) / 0.5
+    t_exact = (-oa + np.sqrt(oa**2 + 2 * alpha * phi)) / alpha
+    assert t[k] == pytest.approx(t_exact, rel=1e-12)
+    r = run.result()
+    assert r.data["spindle_rpm"].values[-1] == pytest.approx(2400.0, rel=1e-3)
+
+
+def test_feed_ramp_scales_the_static_force():
+    # Reference: linear chip model, zero depth change: the mean cutting force is proportional to the
+    # feed (eq 9.1), so halfway through a feed ramp it is half the full-feed value (quasi-static, slow ramp).
+    r_full = simulate_milling(SPEC, 2125.0, 0.2e-3, duration_s=2.0, contact="linear")
+    r_ramp = simulate_milling(SPEC, 2125.0, 0.2e-3, duration_s=2.0, contact="linear", feed_ramp_s=4.0)
+    per_rev = int(r_full.data.attrs["steps_per_tooth"])
+    fx_full = r_full.data["fx"].values[-per_rev * 5:].mean()
+    fx_ramp = r_ramp.data["fx"].values[-per_rev * 5:].mean()
+    t_mid = r_ramp.data["time_s"].values[-per_rev * 5:].mean()
+    assert fx_ramp / fx_full == pytest.approx(t_mid / 4.0, rel=0.02)
