@@ -134,7 +134,7 @@ def test_fractional_pd_ss_matches_gl_frequency_response():
 
 def test_bad_inputs():
     with pytest.raises(ParameterError, match="lam"):
-        gl_weights(-0.5, 3)
+        gl_weights(2.5, 3)                     # (lam < 0 is a fractional integral: allowed)
     with pytest.raises(ParameterError, match="memory"):
         FractionalPD(1, 1, 0.5, 200.0)
     with pytest.raises(ParameterError, match="wh"):
@@ -143,3 +143,31 @@ def test_bad_inputs():
         short_memory_length(0.1, 1e-3, 1e-6)
     with pytest.raises(ParameterError, match="fs"):
         FractionalPD(1, 1, 0.5, -200.0, memory=10)
+
+
+def test_gl_fractional_integral_of_a_constant():
+    # Reference (analytic): I^alpha 1 = t^alpha / Gamma(alpha + 1); the GL sum is first-order
+    # accurate in h, and alpha = 1 is the rectangle rule (h * number of samples).
+    import math
+
+    from rotorlab.control.fractional import gl_derivative
+
+    h = 1e-4
+    t = np.arange(0, 1.0 + h / 2, h)
+    for alpha in (0.5, 1.0, 1.5):
+        got = gl_derivative(np.ones_like(t), h, -alpha)
+        exact = (t + h) ** alpha / math.gamma(alpha + 1)      # lower terminal one step back
+        # first order: relative error ~ h / t, measured from t = 0.1 s (h / t = 1e-3)
+        assert np.max(np.abs(got[1000:] - exact[1000:]) / exact[1000:]) < 2e-3
+
+
+def test_fractional_order_errors_name_what_is_supported():
+    from rotorlab.control.fractional import gl_derivative, short_memory_length
+    from rotorlab.core.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="integral"):
+        short_memory_length(-0.5, 1e-3, 1e-3)
+    with pytest.raises(ParameterError, match="memory"):
+        gl_derivative(np.ones(10), 1e-3, -0.5, memory=5)
+    with pytest.raises(ParameterError, match="identity"):
+        gl_derivative(np.ones(10), 1e-3, 0.0)

@@ -15,6 +15,10 @@ The controller of thesis eq 8.31 is ``u = Kp e + Kd D^lambda e``.  Two realisati
   exact discrete tail ``M h^-lambda sum_{j>L} |w_j| = M h^-lambda
   Gamma(L+1-lambda)/(|Gamma(1-lambda)| L!)`` is never larger (Gautschi's inequality) and
   is returned by :func:`gl_tail_bound`.
+  With ``-2 <= lambda < 0`` the same recursion gives the fractional *integral* of order
+  ``-lambda`` (the I of a PI^lambda controller; whole history, no short memory); the
+  short-memory routines and :class:`FractionalPD` are for derivatives (0 < lambda <= 2)
+  and say so.
 * **Oustaloup** recursive filter (Oustaloup, Levron, Mathieu & Nanot 2000, IEEE TCAS-I 47):
   ``s^lambda ~ wh^lambda prod_{k=-N}^{N} (s + w'_k)/(s + w_k)`` with
   ``w'_k = wb (wh/wb)^((k+N+(1-lambda)/2)/(2N+1))`` and
@@ -50,12 +54,20 @@ __all__ = [
 _MAX_MEMORY = 2_000_000
 
 
-def _check_lam(lam):
+def _check_lam(lam, integral: bool = False):
+    """Order check; ``integral=True`` also admits ``-2 <= lam < 0`` (fractional integral)."""
     lam = float(lam)
-    if not (0.0 < lam <= 2.0) or not math.isfinite(lam):
-        raise ParameterError(
-            message("The fractional order 'lam'", "in (0, 2]", lam, "use 0 < lam <= 2 (thesis: 0 < lam < 1).")
-        )
+    ok = math.isfinite(lam) and (0.0 < lam <= 2.0 or (integral and -2.0 <= lam < 0.0))
+    if not ok:
+        if lam < 0 and not integral:
+            raise ParameterError(message(
+                "The fractional order 'lam'", "in (0, 2] here (a derivative; short memory)", lam,
+                "for a fractional integral (lam < 0, the I of PI^lam) use gl_weights / "
+                "gl_derivative with -2 <= lam < 0 and the full history (memory=None)."))
+        raise ParameterError(message(
+            "The fractional order 'lam'", "in (0, 2] (derivative)" + (" or [-2, 0) (integral)"
+                                                                     if integral else ""),
+            lam, "use 0 < lam <= 2 (thesis: 0 < lam < 1); lam = 0 is the identity."))
     return lam
 
 
@@ -72,7 +84,9 @@ def gl_weights(lam: float, n: int) -> np.ndarray:
     Parameters
     ----------
     lam : float
-        Order lambda (-), 0 < lam <= 2.
+        Order lambda (-): 0 < lam <= 2 (derivative) or -2 <= lam < 0 (fractional integral
+        of order -lam; the weights then decay like ``j^(-lam-1)`` and are not summable, so
+        the whole history must be kept).
     n : int
         Last index (memory length in samples).
 
@@ -84,8 +98,10 @@ def gl_weights(lam: float, n: int) -> np.ndarray:
     --------
     >>> gl_weights(0.5, 3).round(4).tolist()
     [1.0, -0.5, -0.125, -0.0625]
+    >>> gl_weights(-1.0, 3).tolist()                # order-1 integral: rectangle rule
+    [1.0, 1.0, 1.0, 1.0]
     """
-    lam = _check_lam(lam)
+    lam = _check_lam(lam, integral=True)
     n = int(n)
     if n < 0:
         raise ParameterError(message("The memory length 'n'", "an integer >= 0", n, "give n >= 0."))
@@ -243,14 +259,17 @@ def gl_derivative(signal, h: float, lam: float, memory: int | None = None) -> np
     h : float
         Sample period (s).
     lam : float
-        Order (-), 0 < lam <= 2.
+        Order (-), 0 < lam <= 2; -2 <= lam < 0 gives the fractional *integral* of order
+        ``-lam`` (``I^alpha e``, the integral action of a PI^alpha controller), first-order
+        accurate, with the whole history (``memory`` must be None: an integral has no short
+        memory).
     memory : int or None
         Samples of history kept (short memory); ``None`` keeps all.
 
     Returns
     -------
     ndarray of shape (n_time,)
-        ``D^lam e`` at the sample instants (units of e / s^lam).
+        ``D^lam e`` at the sample instants (units of e / s^lam; e s^alpha for an integral).
 
     Examples
     --------
@@ -259,7 +278,11 @@ def gl_derivative(signal, h: float, lam: float, memory: int | None = None) -> np
     >>> bool(np.allclose(d[1:], 1.0))
     True
     """
-    lam = _check_lam(lam)
+    lam = _check_lam(lam, integral=True)
+    if lam < 0 and memory is not None:
+        raise ParameterError(message("'memory' for a fractional integral (lam < 0)", "None (the "
+                                     "whole history)", memory, "drop memory: the integral's "
+                                     "weights are not summable, truncation biases it."))
     h = _positive("h", h)
     x = np.asarray(signal, dtype=float)
     if x.ndim != 1:
