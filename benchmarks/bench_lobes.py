@@ -4,13 +4,21 @@ Baseline (measured in the same run): a literal numpy port of the published first
 semi-discretization loop (``_baseline_sd.py``): full 200 speeds x 100 depths grid, m = 40,
 5-25 krpm, 0-10 mm, a/D = 0.05, down-milling.
 
-Candidate: ``rotorlab.stability.lobes.lobes(model, speeds, 0.01)`` (spectral collocation on the
-cutting intervals, exact free flight, depth root-finding in lock-step over all speeds).
+Candidate: ``rotorlab.stability.lobes.lobes(model, speeds, 0.01)`` with its defaults: spectral
+collocation on the cutting intervals, exact free flight, depth root-finding in lock-step over
+all speeds, and error control (every boundary located again at a finer order; refined until
+the estimate is within tol = 0.5 %). Also shown: the same path without error control.
 
-Accuracy of both against a converged reference (spectral, p = 24 per cut, 100-point depth scan):
-relative error of the first critical depth per speed (the baseline's boundary is interpolated
-linearly between its grid points, which favours it) and the fraction of the 200 x 100 grid
-whose stable/unstable label differs from the reference.
+Accuracy against a converged reference (spectral, p = 24 per cut, 100-point depth scan,
+error control off): relative error of the first critical depth per speed (the baseline's
+boundary is interpolated linearly between its grid points, which favours it), of every
+boundary (islands and re-entry included) for the candidate, the largest error estimate the
+candidate reports, and the fraction of the 200 x 100 grid whose stable/unstable label
+differs from the reference.
+
+Closed-loop and time-periodic diagrams (bundled boring configs of thesis chapter 8): wall
+time of the error-controlled spectral lobes for the stationary bar with PD feedback (161
+speeds), the rotating bar (17 speeds) and the oval bore (17 speeds).
 
 Also: cost growth with the number of modes and with the discretisation order, and the time of
 a single-mode turning lobe diagram (exact D-subdivision and spectral).
@@ -74,6 +82,21 @@ def errors(w: np.ndarray, w_ref: np.ndarray) -> dict:
             "min_depth_rel": float(abs(np.nanmin(w) / np.nanmin(w_ref) - 1))}
 
 
+def all_errors(res, ref) -> dict:
+    """Errors of every boundary of ``res`` against ``ref`` (same speeds, boundaries in order)."""
+    w, wr = res.data["critical_depth_m"].values, ref.data["critical_depth_m"].values
+    nb = max(w.shape[1], wr.shape[1])
+    pad = lambda a: np.pad(a, ((0, 0), (0, nb - a.shape[1])), constant_values=np.nan)  # noqa: E731
+    w, wr = pad(w), pad(wr)
+    both = np.isfinite(w) & np.isfinite(wr)
+    rel = np.abs(w[both] / wr[both] - 1)
+    est = res.data["error_estimate"].values[np.isfinite(res.data["critical_depth_m"].values)]
+    return {"n_boundaries": int(both.sum()), "median_rel": float(np.median(rel)), "max_rel": float(rel.max()),
+            "count_mismatch": int((np.isfinite(w) != np.isfinite(wr)).sum()),
+            "max_estimate": float(np.nanmax(est)) if est.size else None,
+            "n_outside_tol": int((res.data["within_tolerance"].values[np.isfinite(res.data["critical_depth_m"].values)] == 0).sum())}
+
+
 def timed(fn, repeat=1):
     best = np.inf
     out = None
@@ -107,7 +130,8 @@ def main(argv=None):
         baseline_grid(stx=1, sty=1, m=4)
 
         # ---- converged reference
-        ref, t_ref = timed(lambda: lobes(model, SPEEDS, 0.01, order=24, n_scan=100, rtol=1e-9))
+        ref, t_ref = timed(lambda: lobes(model, SPEEDS, 0.01, order=24, n_scan=100, rtol=1e-9,
+                                         error_control=False))
         w_ref = ref.data["min_depth_m"].values
         mask_ref = ref.stable_mask(DEPTHS)
 
@@ -135,12 +159,16 @@ def main(argv=None):
         mask_base_err = float(((ss < 1) != mask_ref[:n_b]).mean())
         w_fast = fast.data["min_depth_m"].values
         mask_fast_err = float((fast.stable_mask(DEPTHS) != mask_ref).mean())
+        nocontrol, t_nc = timed(lambda: lobes(model, SPEEDS, 0.01, error_control=False), repeat=3)
 
         res["milling"] = {
             "baseline_s": t_base, "candidate_s": t_fast, "candidate_min_s": float(min(t_fast_all)),
             "reference_s": t_ref,
             "speed_ratio": t_base / t_fast,
             "baseline_err": errors(w_base, w_ref_b), "candidate_err": errors(w_fast, w_ref),
+            "candidate_all_boundaries": all_errors(fast, ref),
+            "no_control_s": t_nc, "no_control_err": errors(nocontrol.data["min_depth_m"].values, w_ref),
+            "no_control_all_boundaries": all_errors(nocontrol, ref),
             "baseline_grid_mislabel": mask_base_err, "candidate_grid_mislabel": mask_fast_err,
             "candidate_evaluations": fast.data.attrs["n_evaluations"],
             "reference_min_depth_mm": float(np.nanmin(w_ref) * 1e3),
@@ -177,6 +205,9 @@ def main(argv=None):
         res["turning"] = {"exact_dsubdivision_s": t_ex, "spectral_s": t_sp,
                           "spectral_max_rel_err": float(np.nanmax(np.abs(tr.data["min_depth_m"].values / w_ex - 1)))}
 
+        # ---- closed-loop and time-periodic diagrams (thesis chapter 8 configs)
+        res["periodic"] = periodic_costs(args.quick)
+
     # ---- report
     m = res["milling"]
     print("\n2-DOF milling benchmark, a/D = 0.05 down-milling, 200 speeds 5-25 krpm, 0-10 mm")
@@ -184,8 +215,16 @@ def main(argv=None):
     be, ce = m["baseline_err"], m["candidate_err"]
     print(f"{'baseline SD1 m=40 grid 200x100':34s}{m['baseline_s']:10.2f}{1.0:9.1f}"
           f"{be['median_rel']:12.2%}{be['max_rel']:10.2%}{m['baseline_grid_mislabel']:15.2%}")
-    print(f"{'rotorlab lobes (spectral, auto p)':34s}{m['candidate_s']:10.3f}{m['speed_ratio']:9.1f}"
+    print(f"{'rotorlab lobes (controlled, tol .5%)':34s}{m['candidate_s']:10.3f}{m['speed_ratio']:9.1f}"
           f"{ce['median_rel']:12.3%}{ce['max_rel']:10.3%}{m['candidate_grid_mislabel']:15.2%}")
+    ne = m["no_control_err"]
+    print(f"{'  same, error control off':34s}{m['no_control_s']:10.3f}{m['baseline_s'] / m['no_control_s']:9.1f}"
+          f"{ne['median_rel']:12.3%}{ne['max_rel']:10.3%}")
+    for k in ("candidate_all_boundaries", "no_control_all_boundaries"):
+        a = m[k]
+        print(f"  {k.replace('_', ' ')}: {a['n_boundaries']} boundaries, median {a['median_rel']:.2e}, "
+              f"max {a['max_rel']:.2e}, count mismatch {a['count_mismatch']}, largest estimate "
+              f"{a['max_estimate']}, outside tol {a['n_outside_tol']}")
     print(f"(candidate: median of {len(t_fast_all)} runs interleaved with the baseline chunks; "
           f"fastest {m['candidate_min_s']:.3f} s)")
     print(f"reference: min critical depth {m['reference_min_depth_mm']:.4f} mm at "
@@ -200,10 +239,41 @@ def main(argv=None):
     t = res["turning"]
     print(f"\nturning lobe diagram (1 mode, 200 speeds): exact D-subdivision {t['exact_dsubdivision_s']:.3f} s, "
           f"spectral {t['spectral_s']:.3f} s (max rel err vs exact {t['spectral_max_rel_err']:.1e})")
+    print("\nclosed-loop / time-periodic lobe diagrams (error-controlled spectral, bundled configs)")
+    for k, v in res["periodic"].items():
+        print(f"  {k:44s} {v['n_speeds']:4d} speeds  {v['time_s']:8.2f} s  max estimate {v['max_estimate']}")
     if args.json:
         args.json.write_text(json.dumps(res, indent=2))
     return res
 
 
-if __name__ == "__main__":
-    main()
+def periodic_costs(quick: bool) -> dict:
+    """Wall time of the bundled chapter-8 diagrams as ``rotorlab lobes`` runs them.
+
+    Stationary bar (constant coefficients, with and without feedback): the config's exact
+    frequency-domain method ("tlusty"); rotating bar and oval bore (time-periodic): the
+    error-controlled spectral engine.
+    """
+    from rotorlab.machining.lobes import compute_lobes
+    from rotorlab.machining.spec import LobesSpec
+
+    data = Path(__file__).parents[1] / "src" / "rotorlab" / "data"
+    sb = LobesSpec.from_toml(data / "lobes_boring_sb_ch8.toml", section="lobes")
+    rb = LobesSpec.from_toml(data / "lobes_boring_rb_ch8.toml", section="lobes")
+    cases = {
+        "SB + PD feedback (tlusty)": sb.replace(process=sb.process.replace(
+            controller={"kind": "pd", "kp": 0.0, "kd": 2.0e4})),
+        "SB + PD^0.5 Oustaloup (tlusty)": sb.replace(process=sb.process.replace(
+            controller={"kind": "fopd", "kp": 0.0, "kd": 2.0e3, "lam": 0.5})),
+        "RB rotating bar, periodic (spectral)": rb,
+        "SB oval bore, periodic (spectral)": sb.replace(n_speeds=17, method="spectral", process=sb.process.replace(
+            ovality={"major_radius": 0.1, "minor_radius": 0.0999})),
+    }
+    out = {}
+    for name, spec in cases.items():
+        if quick:
+            spec = spec.replace(n_speeds=5)
+        r, t = timed(lambda spec=spec: compute_lobes(spec))
+        b = r.summary()["boundaries"]
+        out[name] = {"n_speeds": int(spec.n_speeds), "time_s": t, "max_estimate": b["max_error_estimate"]}
+    return out

@@ -183,8 +183,11 @@ def control_boundaries(make_evaluator, found, orders, method: str, tol: float, d
     """
     from rotorlab.stability.lobes import _illinois
 
+    orders0 = np.array(orders, int)
     if max_order is None:
-        max_order = P_MAX if method == "spectral" else 640
+        # spectral: P_MAX, or twice the starting order on long pieces (many vibration cycles)
+        max_order = np.maximum(P_MAX, 2 * orders0) if method == "spectral" else 4 * orders0
+    max_order = np.broadcast_to(np.asarray(max_order, int), orders0.shape)
     items = [(i, b) for i, v in enumerate(found) for b in range(len(v))]
     W = np.array([found[i][b][0] for i, b in items], float)
     MU = np.array([found[i][b][1] for i, b in items], complex)
@@ -199,9 +202,9 @@ def control_boundaries(make_evaluator, found, orders, method: str, tol: float, d
             break
         sp = np.unique(S[pending])
         new = np.array([second_order(method, int(o)) for o in orders[sp]])
-        if np.all(new > max_order) and level > 0:
+        if np.all(new > max_order[sp]) and level > 0:
             break
-        new = np.minimum(new, max_order)
+        new = np.minimum(new, max_order[sp])
         ev = make_evaluator(sp, new)
         loc = np.searchsorted(sp, S)          # local speed index of each boundary
         k = np.nonzero(pending)[0]

@@ -67,6 +67,16 @@ def _auto_p(length: float, fmax_hz: float, p_min: int = 6) -> int:
     return int(max(p_min, np.ceil(6.0 * length * fmax_hz) + 4))
 
 
+def _auto_p_controlled(length: float, fmax_hz: float, p_min: int = 4) -> int:
+    """Starting order under error control: as :func:`_auto_p` up to 2 vibration cycles per
+    piece, then 4 per cycle + 8 (long delays of turning/boring; the second resolution checks
+    it: measured on the rotating-bar boring config, estimates stay below 1e-4)."""
+    c = length * fmax_hz
+    if c <= 2.0:
+        return _auto_p(length, fmax_hz, p_min)
+    return int(np.ceil(4.0 * c) + 8)
+
+
 def _oscillation_frequency_hz(A: np.ndarray) -> float:
     """Highest oscillation frequency (Hz) of ``x' = A x``: ``max |Im lambda| / (2 pi)``.
 
@@ -200,7 +210,8 @@ class _CollocationEvaluator:
                 ts = ((edges[:-1] + 0.5 * d_e)[:, None] + (0.5 * d_e)[:, None] * s7).ravel()
                 Hs = np.asarray(model.H_fn(ts, float(n_rpm))).reshape(edges.size - 1, -1)
                 act = np.any(Hs != 0, axis=1)
-                p_auto = _auto_p(float(d_e[act].max()) if act.any() else T, fmax, p_min)
+                L_act = float(d_e[act].max()) if act.any() else T
+                p_auto = _auto_p(L_act, fmax, p_min) if p_min >= 6 else _auto_p_controlled(L_act, fmax, p_min)
                 hit = cache[float(n_rpm)] = (T, edges, act, p_auto)
             T, edges, act, p_auto = hit
             p = int(orders[i]) if orders is not None else p_auto
