@@ -277,11 +277,10 @@ def damped_modes(model: LinearRotorModel, omega: float = 0.0, n_modes: int | Non
     (lam_all, X, Y) : only with ``return_left``
         All 2 n_dof eigenvalues, right eigenvectors and left eigenvectors of ``A``.
     """
-    A = state_matrix(model, omega)
     if return_left:
-        lam_all, Y, X = sla.eig(A, left=True, right=True)
+        lam_all, Y, X = sla.eig(state_matrix(model, omega), left=True, right=True)
     else:
-        lam_all, X = _eig_lowest(A, n_modes)
+        lam_all, X = _eig_lowest(model, omega, n_modes)
     scale = np.max(np.abs(lam_all)) if lam_all.size else 1.0
     keep = np.flatnonzero(lam_all.imag > 1e-9 * max(scale, 1.0))
     keep = keep[np.argsort(np.abs(lam_all[keep]), kind="stable")]
@@ -299,23 +298,44 @@ def damped_modes(model: LinearRotorModel, omega: float = 0.0, n_modes: int | Non
 ARNOLDI_MIN_STATES = 160
 
 
-def _eig_lowest(A: np.ndarray, n_modes: int | None):
-    """Eigenvalues/vectors of ``A``: all (dense LAPACK), or, for large ``A`` and few modes,
-    the ``2 n_modes + 16`` of lowest ``|lambda|`` by shift-invert Arnoldi (ARPACK, tolerance
-    0 = machine precision; Lehoucq, Sorensen & Yang 1998) around a small negative real shift
-    (exact eigenvalues, ~10x faster; the dense solver is the fallback)."""
-    m = A.shape[0]
-    if n_modes is None or m < ARNOLDI_MIN_STATES or 2 * n_modes + 16 > m // 3:
-        return np.linalg.eig(A)
-    from scipy.sparse.linalg import ArpackError, ArpackNoConvergence, eigs
+def _eig_lowest(model: LinearRotorModel, omega: float, n_modes: int | None):
+    """Eigenvalues/vectors of the state matrix at ``omega``: all (dense LAPACK), or, for large
+    models and few modes, the ``2 n_modes + 8`` of lowest ``|lambda|`` by shift-invert
+    Arnoldi (ARPACK, tolerance 0 = machine precision; Lehoucq, Sorensen & Yang 1998) around a
+    small negative real shift ``sigma``. The shift-inverted state operator is applied through
+    the n x n quadratic pencil: ``(A - sigma I)^-1 [a; b] = [x; a + sigma x]`` with
+    ``(K + sigma D + sigma^2 M) x = -(M b + (D + sigma M) a)``, ``D = C - Omega G``
+    (one real LU per speed). The dense solver is the fallback."""
+    n = model.n_dof
+    m = 2 * n
+    if n_modes is None or m < ARNOLDI_MIN_STATES or 2 * n_modes + 8 > m // 3:
+        return np.linalg.eig(state_matrix(model, omega))
+    from scipy.sparse.linalg import ArpackError, ArpackNoConvergence, LinearOperator, eigs
 
-    k = 2 * n_modes + 16
-    scale = float(np.sqrt(np.max(np.abs(np.diag(A[m // 2:, : m // 2]))) + 1.0))
+    K, C = speed_matrices(model, omega)
+    M = model.M
+    D = C - omega * model.G
+    dm = np.diag(M)
+    scale = float(np.sqrt(np.max(np.abs(np.diag(K)) / np.where(dm > 0, dm, np.inf))) + 1.0)
+    sig = -1e-3 * scale
+    Q = K + sig * D + sig * sig * M
+    E = D + sig * M
     try:
-        lam, X = eigs(A, k=k, sigma=-1e-3 * scale, which="LM", tol=0.0)
+        lu = sla.lu_factor(Q, check_finite=False)
+    except (ValueError, np.linalg.LinAlgError):
+        return np.linalg.eig(state_matrix(model, omega))
+
+    def op(v):
+        a, b = v[:n], v[n:]
+        x = -sla.lu_solve(lu, M @ b + E @ a, check_finite=False)
+        return np.concatenate([x, a + sig * x])
+
+    k = 2 * n_modes + 8
+    try:
+        lam, X = eigs(LinearOperator((m, m), matvec=op, dtype=float), k=k, which="LM", tol=0.0)
     except (ArpackNoConvergence, ArpackError, RuntimeError, ValueError):
-        return np.linalg.eig(A)
-    return lam, X
+        return np.linalg.eig(state_matrix(model, omega))
+    return sig + 1.0 / lam, X
 
 
 def damping_ratio(lam: np.ndarray) -> np.ndarray:

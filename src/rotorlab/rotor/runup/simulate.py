@@ -80,6 +80,15 @@ class RunupSpec(Spec):
         Step budget; exceeding it raises :class:`ConvergenceError`.
     divergence_limit : float
         ``max |state|`` above which the run is declared divergent (m, m/s).
+    method : {"auto", "explicit", "implicit"}
+        ``"explicit"``: the compiled adaptive DOP853 (any model and element);
+        ``"implicit"``: the compiled HHT-alpha integrator with error control
+        (:mod:`rotorlab.rotor.runup.implicit`; linear models with unbalance and gravity only,
+        no ball bearing, crack, rub, controller or external force); ``"auto"``: implicit when
+        the model allows it and is stiff (its estimated cost below half the explicit one,
+        see :func:`choose_method`), else explicit.
+    hht_alpha : float
+        Numerical damping of the implicit method, in [-1/3, 0] (0 = trapezoidal Newmark) (-).
     """
 
     profile: SpeedProfile = ChirpProfile()
@@ -93,6 +102,8 @@ class RunupSpec(Spec):
     initial_state: Literal["static", "zero"] = "static"
     max_steps: Annotated[int, Field(gt=0)] = 20_000_000
     divergence_limit: Annotated[float, Field(gt=0)] = 10.0
+    method: Literal["auto", "explicit", "implicit"] = "auto"
+    hht_alpha: Annotated[float, Field(ge=-1.0 / 3.0, le=0.0)] = -0.05
 
     @model_validator(mode="after")
     def _check_duration(self):
@@ -329,6 +340,43 @@ def runup_steps(model, spec: RunupSpec) -> float:
     return spec.end_time * max(highest_frequency(model) / 3.5, 10.0 * f_spin, 1.0)
 
 
+def implicit_steps(model, spec: RunupSpec) -> float:
+    """Rough number of HHT-alpha steps of a run-up: about 2500 steps per period of the
+    fastest spin speed at rtol 1e-6, scaling as ``rtol^(-1/3)`` (second-order local error
+    ``h^3``; measured: a Jeffcott rotor at 17 Hz 720 at 1e-6 and 3000 at 1e-8, a 40-DOF FE
+    rotor ramped 10 -> 20 Hz through its first critical 2600 at 1e-6)."""
+    _, w = spec.profile.breakpoints()
+    f_spin = max(float(np.max(np.abs(w))) if len(w) else 0.0, 1.0)
+    return spec.end_time * 2500.0 * f_spin * (1e-6 / spec.rtol) ** (1.0 / 3.0)
+
+
+def choose_method(model, spec: RunupSpec, nonlinear: bool) -> str:
+    """The integrator of a run-up: ``spec.method`` unless ``"auto"``.
+
+    ``"auto"`` picks the implicit HHT-alpha path when the run has no nonlinear element
+    (ball bearing, crack, rub, controller, external force) and its estimated cost,
+    ``implicit_steps x 12 n^2`` flop, is below half the explicit one,
+    ``runup_steps x 52 n^2`` (13 stages of ~4 n^2): the case of full FE models, whose
+    highest element mode holds DOP853 to tiny steps.
+
+    Raises
+    ------
+    ParameterError
+        ``method = "implicit"`` with nonlinear elements.
+    """
+    if spec.method == "implicit" and nonlinear:
+        raise ParameterError(message(
+            "RunupSpec.method = \"implicit\"", "a linear model (unbalance and gravity only)",
+            "a ball bearing, crack, rub, controller or external force",
+            "use method = \"explicit\" (or \"auto\") for nonlinear run-ups."))
+    if spec.method != "auto":
+        return spec.method
+    if nonlinear:
+        return "explicit"
+    return "implicit" if 12 * implicit_steps(model, spec) < 0.5 * 52 * runup_steps(model, spec) \
+        else "explicit"
+
+
 def estimate_runup(model, spec: RunupSpec, n_channels: int, *, n_balls: int = 0,
                    what: str = "The run-up", check: bool = True):
     """Estimate and check the cost of a run-up before it runs (:mod:`rotorlab.core.budget`).
@@ -478,7 +526,11 @@ def simulate_runup(model, spec: RunupSpec, *, bearing: BallBearingSpec | None = 
     n_balls = int(parts["b_i"][:, 4].sum()) if "b_i" in parts else 0
     n_sel_guess = 2 * len(spec.output_stations or model.stations) * (2 if rubs else 1) + (
         0 if controller is None else len(controller.sensors) + len(controller.A))
-    est = estimate_runup(model, spec, n_sel_guess, n_balls=n_balls,
+    nonlinear = bool(bearing is not None or crack is not None or rubs or controller is not None
+                     or external is not None)
+    method = choose_method(model, spec, nonlinear)
+    info["integrator"] = "HHT-alpha" if method == "implicit" else "DOP853"
+    est = estimate_runup(model, spec, n_sel_guess, n_balls=n_balls, check=method == "explicit",
                          what=f"The run-up of '{model.name}' ({spec.end_time:g} s simulated)")
     gravity = np.asarray(model.gravity, float) if spec.gravity else np.zeros(n)
     tabs = profile_tables(spec.profile)
@@ -536,6 +588,66 @@ def simulate_runup(model, spec: RunupSpec, *, bearing: BallBearingSpec | None = 
     _log.log(logging.INFO if est.seconds >= LOG_RUNUP_ABOVE_S else logging.DEBUG,
              "run-up of '%s': integrating %g s (estimated %s)", model.name, t_end,
              format_seconds(est.seconds))
+    if method == "implicit":
+        Y, status, n_acc, n_rej, nfev, n_fact = _run_implicit(
+            model, spec, C, gravity, tabs, parts, y0[:n], t_out, out_idx, bar)
+        info["factorisations"] = n_fact
+    else:
+        Y, status, n_acc, n_rej, nfev = _run_explicit(P, y0, t_out, out_idx, stops, stop_gain,
+                                                      spec, bar)
+    t_int = _time.perf_counter() - t_int
+    return _finish(model, spec, Y, status, n_acc, n_rej, nfev, stations, t_out, n_samp, rubs,
+                   info, controller, sched_t, sched_g, t_int, t_wall)
+
+
+def _run_implicit(model, spec, C, gravity, tabs, parts, q0, t_out, out_idx, bar):
+    """The HHT-alpha path in pieces of ~1/20 of the run (Ctrl-C between pieces)."""
+    from rotorlab.rotor.runup.implicit import hht_integrate
+
+    n = model.n_dof
+    M = np.ascontiguousarray(model.M, float)
+    G = np.ascontiguousarray(model.G, float)
+    K = np.ascontiguousarray(model.K, float)
+    C = np.ascontiguousarray(C, float)
+    t_end = spec.end_time
+    _, w = spec.profile.breakpoints()
+    f_max = max(float(np.max(np.abs(w))) if len(w) else 0.0, 1.0)
+    h = 1.0 / (200.0 * f_max)
+    hmax = min(1.0 / (20.0 * f_max), t_end / 10.0)
+    # pieces end at profile breakpoints too (the speed's slope changes there)
+    marks = set(np.linspace(0.0, t_end, 21)[1:].tolist())
+    marks |= {float(t) for t in tabs[0] if 0.0 < t < t_end}
+    marks = sorted(marks)
+    Y = np.full((len(t_out), len(out_idx)), np.nan)
+    q = np.ascontiguousarray(q0, float)
+    v = np.zeros(n)
+    tot = np.zeros(4, np.int64)
+    status = 0
+    t0 = 0.0
+    with deferred_sigint() as flag:
+        for t1 in marks:
+            sel = np.flatnonzero((t_out > t0) | ((t0 == 0.0) & (t_out <= 0.0)))
+            sel = sel[t_out[sel] <= t1 + 1e-12 * max(t_end, 1.0)]
+            Yk, status, na, nr, nf, ni, q, v, h = hht_integrate(
+                M, C, G, K, gravity, tabs[0], tabs[1], tabs[2], parts["ub_i"], parts["ub_r"],
+                q, v, np.ascontiguousarray(t_out[sel]), out_idx, t0, t1, spec.rtol, spec.atol,
+                h, hmax, spec.hht_alpha, max(spec.max_steps - int(tot[0] + tot[1]), 1), True,
+                spec.divergence_limit)
+            Y[sel] = Yk
+            tot += (na, nr, nf, ni)
+            t0 = t1
+            flag.check()
+            if bar is not None:
+                bar.update(round(t1, 6) - bar.n)
+            if status != 0:
+                break
+    if bar is not None:
+        bar.close()
+    return Y, status, int(tot[0]), int(tot[1]), int(tot[0] + tot[1]), int(tot[2])
+
+
+def _run_explicit(P, y0, t_out, out_idx, stops, stop_gain, spec, bar):
+    """The DOP853 path in pieces of 200 steps (Ctrl-C between pieces)."""
     with deferred_sigint() as flag:
         def _between(t, n_accepted):
             flag.check()
@@ -550,7 +662,12 @@ def simulate_runup(model, spec: RunupSpec, *, bearing: BallBearingSpec | None = 
         finally:
             if bar is not None:
                 bar.close()
-    t_int = _time.perf_counter() - t_int
+    return Y, status, n_acc, n_rej, nfev
+
+
+def _finish(model, spec, Y, status, n_acc, n_rej, nfev, stations, t_out, n_samp, rubs, info,
+            controller, sched_t, sched_g, t_int, t_wall):
+    """Status checks and the labelled result."""
     if status in (1, 2):
         raise ConvergenceError(f"The run-up integration stopped: {_k.STATUS_MESSAGES[status]} "
                                f"after {n_acc} accepted steps. Fix: loosen rtol, raise max_steps, "
@@ -571,6 +688,7 @@ def simulate_runup(model, spec: RunupSpec, *, bearing: BallBearingSpec | None = 
     coords = {"time_s": t_out, "station": list(stations), "direction": ["u", "v"]}
     c0 = 2 * ns
     if rubs:
+        vel_st = list(stations)
         nv = len(vel_st)
         vel = Y[:, c0: c0 + 2 * nv].reshape(n_samp, nv, 2)
         c0 += 2 * nv
