@@ -94,3 +94,24 @@ def test_margin_takes_the_sign_from_an_ncf_design():
     assert ncf.ncf_margin(G, res) == pytest.approx(res.b_achieved, rel=1e-3)
     with pytest.raises(ParameterError, match="positive=True"):
         ncf.ncf_margin(G, res.Ks)
+
+
+def test_feedback_sign_conventions():
+    # Reference: MATLAB's ncfsyn returns K for positive feedback (u = +K y); ours defaults to
+    # negative feedback. Both close the same stable loop: 1 - G Kpos = 1 + G Kneg.
+    import control
+    from rotorlab.control import lti
+    from rotorlab.control.ncf import ncfsyn
+
+    G = control.tf([1.0], [1.0, 0.2, 1.0])
+    neg = ncfsyn(G, W1=2.0)
+    pos = ncfsyn(G, W1=2.0, feedback="positive")
+    assert neg.feedback == "negative" and pos.summary()["feedback"] == "positive"
+    w = np.logspace(-2, 2, 50)
+    kn = lti.freq_response(neg.controller, w)[:, 0, 0]
+    kp = lti.freq_response(pos.controller, w)[:, 0, 0]
+    assert np.allclose(kp, -kn, rtol=1e-10, atol=1e-12)
+    assert lti.is_stable(control.feedback(control.ss(G), pos.controller, sign=+1))
+    assert lti.is_stable(control.feedback(control.ss(G), neg.controller, sign=-1))
+    with pytest.raises(Exception, match="feedback"):
+        ncfsyn(G, feedback="up")

@@ -113,12 +113,18 @@ class ScheduledNcf:
         A, B, C = (np.asarray(getattr(Gs, k), float) for k in "ABC")
         return control.ss(A + B @ Fo + H @ C, -H, Fo, np.zeros((B.shape[1], C.shape[0])))
 
-    def controller(self, theta):
-        """Negative-feedback controller ``K = -W1 Ks W2`` at ``theta``."""
+    def controller(self, theta, feedback: str = "negative"):
+        """Controller at ``theta``: ``K = -W1 Ks W2`` for ``u = -K y`` (default, negative
+        feedback) or, with ``feedback="positive"`` (MATLAB's ``ncfsyn`` convention),
+        ``K = W1 Ks W2`` for ``u = +K y``."""
+        if feedback not in ("negative", "positive"):
+            raise ParameterError(message("'feedback'", "'negative' or 'positive'", feedback,
+                                         "pick one."))
         G = lti.as_ss(self.plant(theta))
         W1 = lti.as_ss(np.eye(G.ninputs) if self.W1 is None else self.W1)
         W2 = lti.as_ss(np.eye(G.noutputs) if self.W2 is None else self.W2)
-        return lti.as_ss(-(W1 * self.shaped_controller(theta) * W2))
+        K = W1 * self.shaped_controller(theta) * W2
+        return lti.as_ss(K if feedback == "positive" else -K)
 
     def margin(self, theta) -> float:
         """Verified ``b(Gs(theta), Ks(theta))`` of the interpolated controller (-)."""

@@ -14,7 +14,8 @@ give the optimal robustness margin ``b_max = 1 / gamma_min``, ``gamma_min = sqrt
     F = -S^-1 (D^T C + B^T X),  L = (1 - gamma^2) I + X Z.
 
 This module returns the **negative-feedback** controller ``K = -W1 Ks W2`` (``u = -K y``)
-and verifies the achieved margin ``b(Gs, Ks) = 1 / ||[I; Ks](I - Gs Ks)^-1 [I Gs]||_inf`` on
+by default; ``ncfsyn(..., feedback="positive")`` returns MATLAB's positive-feedback
+``K = W1 Ks W2`` (``u = +K y``) -- same controller, opposite sign.  It verifies the achieved margin ``b(Gs, Ks) = 1 / ||[I; Ks](I - Gs Ks)^-1 [I Gs]||_inf`` on
 a refined frequency grid (:func:`rotorlab.control.lti.peak_gain`).
 The observer form (S&P eq. 9.90-9.91, ``D = 0``) is available for gain scheduling
 (:mod:`rotorlab.control.lpv`): ``x' = A x + B u + H (C x - y)``, ``u = Fo x`` with
@@ -173,7 +174,9 @@ class NcfResult:
     Attributes
     ----------
     controller : control.StateSpace
-        Final negative-feedback controller ``K = -W1 Ks W2`` (``u = -K y``).
+        Final controller.  With ``feedback="negative"`` (default) ``K = -W1 Ks W2`` for
+        ``u = -K y``; with ``feedback="positive"`` (MATLAB's ``ncfsyn`` convention)
+        ``K = W1 Ks W2`` for ``u = +K y``.  The two differ only in sign.
     Ks : control.StateSpace
         Controller of the shaped plant (positive feedback).
     Gs : control.StateSpace
@@ -186,6 +189,8 @@ class NcfResult:
         ``1 / gamma_min``.
     b_achieved : float
         Verified ``b(Gs, Ks)`` on the frequency grid (>= 1/gamma by theory).
+    feedback : str
+        ``"negative"`` (``u = -K y``) or ``"positive"`` (``u = +K y``, MATLAB).
     """
 
     controller: object
@@ -195,14 +200,22 @@ class NcfResult:
     gamma: float
     b_max: float
     b_achieved: float
+    feedback: str = "negative"
 
     def summary(self) -> dict:
         return {"gamma_min": self.gamma_min, "gamma": self.gamma, "b_max": self.b_max,
-                "b_achieved": self.b_achieved, "controller_order": int(self.controller.nstates)}
+                "b_achieved": self.b_achieved, "controller_order": int(self.controller.nstates),
+                "feedback": self.feedback}
 
 
-def ncfsyn(G, W1=None, W2=None, factor: float = 1.1, form: str = "central") -> NcfResult:
+def ncfsyn(G, W1=None, W2=None, factor: float = 1.1, form: str = "central",
+           feedback: str = "negative") -> NcfResult:
     """Glover-McFarlane loop-shaping controller with a verified stability margin.
+
+    Feedback sign: by default the returned ``controller`` is for **negative** feedback
+    (``u = -K y``, ``K = -W1 Ks W2``), the convention of :mod:`rotorlab.control.lti`
+    (:func:`~rotorlab.control.lti.loop_functions`).  MATLAB's ``ncfsyn`` assumes *positive*
+    feedback and returns ``K = W1 Ks W2``; pass ``feedback="positive"`` to get that.
 
     Parameters
     ----------
@@ -214,6 +227,8 @@ def ncfsyn(G, W1=None, W2=None, factor: float = 1.1, form: str = "central") -> N
         ``gamma = factor * gamma_min`` (> 1; 1.1 is the usual choice).
     form : {"central", "observer"}
         Controller realisation; "observer" needs a strictly proper shaped plant.
+    feedback : {"negative", "positive"}
+        Sign convention of the returned controller (see above; "positive" = MATLAB's).
 
     Returns
     -------
@@ -241,6 +256,9 @@ def ncfsyn(G, W1=None, W2=None, factor: float = 1.1, form: str = "central") -> N
                                      "use 1.1 (10 % above the optimum)."))
     if form not in ("central", "observer"):
         raise ParameterError(message("'form'", "'central' or 'observer'", form, "pick one."))
+    if feedback not in ("negative", "positive"):
+        raise ParameterError(message("'feedback'", "'negative' (u = -K y) or 'positive' "
+                                     "(u = +K y, MATLAB's ncfsyn)", feedback, "pick one."))
     G = lti.as_ss(G, "G")
     W1 = lti.as_ss(np.eye(G.ninputs) if W1 is None else W1, "W1")
     W2 = lti.as_ss(np.eye(G.noutputs) if W2 is None else W2, "W2")
@@ -267,5 +285,6 @@ def ncfsyn(G, W1=None, W2=None, factor: float = 1.1, form: str = "central") -> N
         raise UnstableError(message("The achieved margin b(Gs, Ks)", f">= 1/gamma = {1 / g:.4g}",
                                     f"{b:.4g}", "raise 'factor'; the Riccati solutions are "
                                     "ill-conditioned (scale the plant)."))
-    Kneg = -(W1 * Ks * W2)
-    return NcfResult(lti.as_ss(Kneg), Ks, Gs, gmin, g, 1.0 / gmin, b)
+    Kpos = W1 * Ks * W2
+    K = Kpos if feedback == "positive" else -Kpos
+    return NcfResult(lti.as_ss(K), Ks, Gs, gmin, g, 1.0 / gmin, b, feedback)
