@@ -103,7 +103,7 @@ def _bad(tmp_path, kind):
 
 
 @pytest.mark.parametrize("kind, match", [
-    ("nan", "NaN/inf"), ("nonmono", "strictly increasing"), ("slow", "speed channel"),
+    ("nan", "NaN/inf"), ("nonmono", "strictly increasing"),
     ("short", "at least 2 s"), ("mismatch", "lengths"),
 ])
 def test_bad_input_exit_2(app, tmp_path, kind, match):
@@ -123,3 +123,26 @@ def test_bad_criticals_and_rate(app, tmp_path):
              x=rec.channels["disk1.v"][sl])
     r = _invoke(app, p, "--criticals", "30,46.7")
     assert r.exit_code == 2 and "sample rate" in r.output
+
+
+def test_slow_record_cannot_judge(app, tmp_path):
+    # The speed never reaches region II (0.3 x the run-up): not a bad file but outside the
+    # calibration: "cannot judge" with the reason and what to do, exit 0, nothing claimed.
+    r = _invoke(app, _bad(tmp_path, "slow"), "--criticals", "30,46.7")
+    assert r.exit_code == 0, r.output
+    assert "verdict: cannot judge" in r.output
+    assert "reason (speed_range)" in r.output and "to judge it:" in r.output
+    assert "CRACK" not in r.output and "score" not in r.output
+
+
+def test_verdict_explains_itself(app, tmp_path):
+    # The bundled cracked example: the four features used are printed (no unused ones), the
+    # driver is marked, the margin and the false-alarm rate with its interval are given.
+    r = _invoke(app, EXAMPLE)
+    assert r.exit_code == 0, r.output
+    out = r.output
+    assert "margin +" in out and "95 % CI" in out and "fresh healthy rotors" in out
+    assert out.count("<- drove the verdict") == 1
+    for name in ("x2c1", "x2c2", "x3c1", "x3c2"):
+        assert f"  {name} (" in out
+    assert "crit1_over_1x" not in out and "order2_over_1x" not in out

@@ -94,3 +94,21 @@ def test_cracked_rotor_shows_harmonics_and_combinations():
     cmp = compare_lines(f, ah, ac, lh, lc)
     assert cmp["n_cracked"] > cmp["n_healthy"]
     assert cmp["max_abs_delta_db"] > 6.0
+
+
+def test_weak_crack_line_judged_against_local_floor():
+    # Issue 11: a combination line 80 dB below the excitation's response but 40 dB above the
+    # local noise floor is a line (the Appendix-A study's settings: 20 dB over the running
+    # median, no cut relative to the largest); a -60 dB cut relative to the largest drops it.
+    from rotorlab.cases.diagnosis_ch3 import LINE_SNR_DB
+    from rotorlab.diagnosis.steady import amplitude_spectrum, find_combination_lines
+
+    fs, t = 1000.0, np.arange(2000) / 1000.0
+    x = (np.cos(2 * np.pi * 27 * t) + np.cos(2 * np.pi * 18 * t) + 1e-4 * np.cos(2 * np.pi * 45 * t)
+         + 1e-6 * np.random.default_rng(0).normal(size=t.size))
+    f, a = amplitude_spectrum(x, fs)
+    kw = dict(inputs_hz=(18.0,), fmax_hz=150.0)
+    found = find_combination_lines(f, a, [27, 18], snr_db=LINE_SNR_DB, min_rel_db=-300.0, **kw)
+    assert 45.0 in [ln.frequency_hz for ln in found if ln.kind == "combination"]
+    cut = find_combination_lines(f, a, [27, 18], snr_db=LINE_SNR_DB, min_rel_db=-60.0, **kw)
+    assert 45.0 not in [ln.frequency_hz for ln in cut]

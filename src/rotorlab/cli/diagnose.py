@@ -45,21 +45,24 @@ def run_diagnose(signal: Path, out: Path | None, *, detector: Path | None = None
                  channels: str | None = None, wav_scale: float = 1e-6,
                  wav_columns: str | None = None) -> dict:
     """Read, diagnose, write the outputs; returns the summary dict."""
-    from rotorlab.diagnosis.crack import CrackDetector, default_detector_path
+    from rotorlab.diagnosis.crack import default_detector_path
     from rotorlab.diagnosis.diagnose import diagnose_recording
+    from rotorlab.diagnosis.line_ratio import LineRatioDetector
     from rotorlab.diagnosis.signal_io import read_recording
 
     det_path = detector or default_detector_path()
-    det, meta = CrackDetector.load(det_path)
+    det, meta = LineRatioDetector.load(det_path)
     rec = read_recording(signal, time_col=time_col, speed_col=speed_col, speed_unit=speed_unit,
                          tacho_col=tacho_col, pulses_per_rev=pulses_per_rev,
                          channels=channels.split(",") if channels else None,
                          wav_scale=wav_scale,
                          wav_columns=wav_columns.split(",") if wav_columns else None)
-    diag = diagnose_recording(rec, det, meta, channel=channel, criticals_hz=_floats(criticals))
-    summary = {**diag.summary(), "signal": str(signal), "detector": str(det_path),
-               "sample_rate_hz": rec.sample_rate_hz,
-               "duration_s": float(rec.time_s[-1] - rec.time_s[0])}
+    diag = diagnose_recording(rec, det, meta, channel=channel, criticals_hz=_floats(criticals),
+                              speed_unit=speed_unit if tacho_col is None else "Hz")
+    summary = {**diag.summary(), "explanation": diag.explanation(), "signal": str(signal),
+               "detector": str(det_path), "sample_rate_hz": rec.sample_rate_hz,
+               "duration_s": float(rec.time_s[-1] - rec.time_s[0]),
+               "snr_offset_db": det.domain.get("snr_offset_db")}
     if out is not None:
         import matplotlib
 
@@ -71,16 +74,12 @@ def run_diagnose(signal: Path, out: Path | None, *, detector: Path | None = None
         with staged_output(out) as stage:
             write_summary(stage / "summary.json", summary)
             rep = Report(f"Crack diagnosis of {Path(signal).name}")
-            rep.section("Verdict", f"{diag.verdict}: score {diag.score:.2f} against threshold "
-                        f"{diag.threshold:.2f} (largest robust z-score of the features over the "
-                        f"healthy calibration). Criticals {diag.criticals_hz} Hz "
-                        f"({diag.criticals_source}); region II {diag.regions.t_ii_start:.2f}-"
-                        f"{diag.regions.t_ii_end:.2f} s.")
-            center = dict(zip(det.feature_names_, det.center_, strict=True))
-            rep.table([{"feature": k, "value (dB)": f"{v:.2f}",
-                        "healthy median (dB)": f"{center[k]:.2f}" if k in center else "-",
-                        "z": f"{diag.z_scores[k]:.2f}" if k in center else "not used"}
-                       for k, v in diag.features.items()])
+            rep.section("Verdict", f"{diag.verdict}. " + " ".join(
+                ln[0].upper() + ln[1:] + "." for ln in diag.explanation()) + (
+                f" Criticals {[round(c, 2) for c in diag.criticals_hz]} Hz "
+                f"({diag.criticals_source})." if diag.criticals_hz else ""))
+            if diag.judged:
+                rep.table(feature_rows(diag))
             fig, ax = plt.subplots(figsize=(9, 4))
             diag.plot(ax=ax)
             rep.figure(fig, "Spectrogram of the analysed channel; order lines 1X-3X dashed, "
@@ -88,6 +87,31 @@ def run_diagnose(signal: Path, out: Path | None, *, detector: Path | None = None
             plt.close(fig)
             rep.write(stage / "report.html")
     return summary
+
+
+def _fmt_db(v) -> str:
+    return "below noise" if v is None or not math.isfinite(v) else f"{v:.1f}"
+
+
+def feature_rows(diag) -> list[dict]:
+    """Report rows of the features used, the driving one marked."""
+    return [{"feature": k, "what": v["description"], "value (dB re 1X)": _fmt_db(v["ratio_db"]),
+             "healthy median (dB re 1X)": _fmt_db(v["healthy_db"]),
+             "noise deviation (dB re 1X)": _fmt_db(v["noise_sigma_db"]),
+             "z": "-" if v["z"] is None else f"{v['z']:.2f}",
+             "drove the verdict": "yes" if k == diag.driver else ""}
+            for k, v in diag.features.items()]
+
+
+def feature_rows_from_summary(s: dict) -> list[str]:
+    """One stdout line per feature used."""
+    out = []
+    for k, v in s["features"].items():
+        z = "-" if v["z"] is None else f"{v['z']:.2f}"
+        out.append(f"{k} ({v['description']}): {_fmt_db(v['ratio_db'])}; healthy "
+                   f"{_fmt_db(v['healthy_db'])}; noise {_fmt_db(v['noise_sigma_db'])}; z {z}"
+                   + ("  <- drove the verdict" if k == s["driver"] else ""))
+    return out
 
 
 def register(app: typer.Typer) -> None:
@@ -122,10 +146,19 @@ def register(app: typer.Typer) -> None:
                          tacho_col=tacho_col, pulses_per_rev=pulses_per_rev, channels=channels,
                          wav_scale=wav_scale, wav_columns=wav_columns)
         typer.echo(f"verdict: {s['verdict']}")
-        typer.echo(f"score: {s['score']:.3f} (threshold {s['threshold']:.3f})")
-        typer.echo("features (dB): " + ", ".join(f"{k}={v:.2f}" for k, v in
-                                                  s["features_db"].items()))
-        typer.echo(f"criticals_hz: {[round(c, 2) for c in s['criticals_hz']]} "
-                   f"({s['criticals_source']})")
+        for line in s["explanation"]:
+            typer.echo(line)
+        if s["judged"]:
+            typer.echo("features used (kX power over 1X near the crossing, dB; healthy median; "
+                       "noise deviation; z):")
+            for r in feature_rows_from_summary(s):
+                typer.echo("  " + r)
+        if s["criticals_hz"]:
+            typer.echo(f"criticals_hz: {[round(c, 2) for c in s['criticals_hz']]} "
+                       f"({s['criticals_source']})")
+        if s["judged"]:
+            off = s.get("snr_offset_db") or 0.0
+            typer.echo(f"region-II SNR: {s['snr_region_ii_db']:.1f} dB (whole run-up about "
+                       f"{s['snr_region_ii_db'] + off:.0f} dB)")
         if out is not None:
             typer.echo(f"out: {out}")

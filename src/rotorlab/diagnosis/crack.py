@@ -624,15 +624,17 @@ def estimate_criticals(time_s, speed_hz, x, *, n: int = 2, window_s: float = 0.5
     sp = spin[ok]
     if sp.size < 5:
         raise SignalError(message("The record", "a run-up long enough to track the 1X line",
-                                  f"{sp.size} usable frames", "record a longer run-up."))
+                                  f"{sp.size} usable STFT frames", "record the whole run-up "
+                                  "from standstill through the criticals."))
     grid = np.linspace(sp.min(), sp.max(), 400)
     order = np.argsort(sp)
     prof = np.interp(grid, sp[order], amp1[order])
     dist = max(1, int(min_separation_hz / (grid[1] - grid[0])))
     pk, props = sps.find_peaks(prof, prominence=0.05 * prof.max(), distance=dist)
     if pk.size == 0:
-        raise SignalError(message("The record", "resonance peaks of the 1X response",
-                                  "none", "give the critical speeds with --criticals."))
+        raise SignalError(message("The 1X response of the record", "peaked at one or more "
+                                  "resonances (the critical speeds)", "no resonance peak",
+                                  "give the critical speeds with --criticals."))
     best = pk[np.argsort(props["prominences"])[::-1][:n]]
     return np.sort(grid[best])
 

@@ -259,3 +259,24 @@ if __name__ == "__main__":  # pragma: no cover
 
     out = calibrate_default(sys.argv[1] if len(sys.argv) > 1 else default_detector_path())
     print(out)
+
+
+def write_example_record(path, depth_ratio: float = 0.3, snr_db: float = 30.0, seed: int = 30):
+    """Write the bundled example: a simulated cracked run-up as a measured record would be.
+
+    Switching control, ball bearing, nominal rotor, 0 -> 60 Hz in 15 s, white noise at
+    ``snr_db`` (dB, whole record) on both disk-1 channels, no filtering; NPZ with
+    ``time_s``, ``speed_hz``, ``disk1.u``, ``disk1.v``. Command::
+
+        python -c "from rotorlab.diagnosis.crack_dataset import write_example_record as w; \\
+w('src/rotorlab/data/example_runup_crack.npz')"
+    """
+    from rotorlab.diagnosis.signal_io import Recording, write_recording
+
+    res, _ = simulate_case(RunupCase(depth_ratio=depth_ratio))
+    fs = res.sample_rate_hz
+    rng = np.random.default_rng(seed)
+    ch = {f"disk1.{d}": prepare_signal(res.signal("disk1", d), fs, snr_db=snr_db,
+                                       lowpass_hz=None, rng=rng) for d in ("u", "v")}
+    return write_recording(path, Recording(res.data.time_s.values,
+                                           res.data.spin_speed_hz.values, ch))
