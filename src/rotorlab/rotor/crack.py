@@ -38,7 +38,28 @@ belongs to (the crack smeared over the segment, scaled by ``influence_factor``):
     dk/k = q / (1 + q),   q = influence_factor * c * E I / L.
 
 Valid for ``0 < a/D <= 0.5`` (the range of Papadopoulos & Dimarogonas' tables and of the
-strip integration; ROSS enforces the same bound). ``stiffness_law = "given"`` takes
+strip integration; ROSS enforces the same bound).
+
+The factor of ``ce`` (issue 12): our ``ce`` is exactly twice ROSS 2.3.0's ``c44`` table at
+every depth while ``cz`` equals ROSS's ``c55`` to 4e-6. Both follow from the same steps
+(Castigliano: ``c = d^2 U / dM^2 = 2 U / M^2``, ``U = (1 - nu^2)/E int_A K_I^2 dA``, plane
+strain; strip ``x`` of height ``h = 2 sqrt(R^2 - x^2)``): moment about the crack-front axis
+gives the strip a bending stress ``4 M sqrt(R^2 - x^2) / (pi R^4)`` at its edges (``F_b``),
+moment about the other axis a uniform stress ``4 M x / (pi R^4)`` over the strip (``F_t``);
+with ``int_0^alpha alpha' F^2 dalpha' = h^2 G(s)`` both give the prefactor
+``(1 - nu^2)/(E R^3) 128/pi`` written above. A ``c44`` of half that value would need a
+different factor for one moment than for the other, so we keep ours and attribute the
+difference to ROSS's table. The primary text (J. Sound Vib. 117, 1987, section 2) is not in
+the reference library beyond its first page, so this is settled by the derivation, not by
+reading the paper's printed equation.
+
+Crack position: the crack compliance is smeared over its segment (``influence_factor`` 1).
+For a DMSDM shaft spring (a cantilever segment, tip load ``P``) a crack at distance ``z``
+from the clamped end adds ``c P (L - z)^2`` to the tip deflection, so smearing equals the
+average over ``z`` (``c L^2 / 3``); a crack at the clamped end gives ``influence_factor = 3``,
+one at the loaded end 0. For the chapter-3 crack (k7, L4 = 146 mm, D = 40 mm):
+``dk_zeta/k`` = 1.40 % smeared, 0 .. 4.08 % over the crack positions at a/D = 0.1; 6.6 %
+(0 .. 17.6 %) at 0.2; 28.0 % (0 .. 53.9 %) at 0.4. ``stiffness_law = "given"`` takes
 ``dk_zeta_ratio`` and ``dk_eta_ratio`` directly.
 """
 
