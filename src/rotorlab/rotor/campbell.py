@@ -412,4 +412,5 @@ def _make_result(model, s, freq, lam, whirl, crit, harmonics) -> CampbellResult:
         coords={"speed_hz": s, "mode": np.arange(nm)},
         attrs={"model": model.name, "harmonics": [float(h) for h in harmonics]},
     )
+    ds["speed_hz"].attrs["units"] = "Hz"
     return CampbellResult(ds)

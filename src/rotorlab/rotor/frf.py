@@ -143,11 +143,13 @@ def frf(model: LinearRotorModel, inputs: Sequence[str], outputs: Sequence[str],
                                      "pass method='direct'."))
     import xarray as xr
 
-    ds = xr.Dataset({"H": (("freq_hz", "output", "input"), H)},
+    ds = xr.Dataset({"H": (("freq_hz", "output", "input"), H,
+                           {"units": "m/N", "long_name": "receptance"})},
                     coords={"freq_hz": f, "output": _channel_names(outputs),
                             "input": _channel_names(inputs)},
                     attrs={"speed_hz": float(speed_hz), "model": model.name, "method": method,
                            "units": "m/N"})
+    ds["freq_hz"].attrs["units"] = "Hz"
     return FRFResult(ds)
 
 
