@@ -146,3 +146,17 @@ def test_verdict_explains_itself(app, tmp_path):
     for name in ("x2c1", "x2c2", "x3c1", "x3c2"):
         assert f"  {name} (" in out
     assert "crit1_over_1x" not in out and "order2_over_1x" not in out
+
+
+def test_rpm_read_as_hz_says_so_and_rpm_unit_judges(app, tmp_path):
+    # Issue 11: a speed column in rpm read as Hz was reported as a sample-rate problem.
+    # Reference: the bundled example's speed x 60 is the same run-up in rpm.
+    rec = _example()
+    p = tmp_path / "rpm.npz"
+    np.savez(p, time_s=rec.time_s, speed_hz=rec.speed_hz * 60.0, **{"disk1.v": rec.channels["disk1.v"]})
+    r = _invoke(app, p)
+    assert r.exit_code == 0, r.output
+    assert "verdict: cannot judge" in r.output and "--speed-unit rpm" in r.output
+    assert "sample rate" not in r.output
+    r2 = _invoke(app, p, "--speed-unit", "rpm")
+    assert r2.exit_code == 0 and "verdict: CRACK DETECTED" in r2.output, r2.output

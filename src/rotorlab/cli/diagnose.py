@@ -18,7 +18,11 @@ from rotorlab.core.errors import SignalError, message
 
 _HELP = """Crack diagnosis of a recorded run-up (time, speed or tachometer, displacement).
 
-Prints the verdict with its evidence and writes summary.json and report.html into --out.
+Prints the verdict with its evidence (the features used, the one that drove it, the margin to
+the threshold and the measured false-alarm rate the threshold stands for) and writes
+summary.json and report.html into --out. A record outside the detector's calibration (a
+coast-down, another machine's criticals, another speed rate, a wrong speed unit, mostly noise)
+gets the verdict "cannot judge" with the reason and what would make it judgeable.
 
 Example: rotorlab diagnose src/rotorlab/data/example_runup_crack.npz --out results/diagnose
 """

@@ -23,7 +23,6 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
-import math
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -207,9 +206,59 @@ def run_study(cache_dir, *, quick: bool = False, false_alarm_rate: float = 0.03,
             "cases": {k: [asdict(c) for c in v[:2]] for k, v in cases.items()}}
 
 
-def calibrate_bundled(path, cache_dir, quick: bool = False) -> Path:
-    """Run the study and write the bundled detector JSON (with its domain and measured rates)."""
-    st = run_study(cache_dir, quick=quick)
+COMPARE_DEPTHS = (0.03, 0.04)
+COMPARE_SIZES = {"calibration": 40, "cracked": 20}
+
+
+def run_switching_comparison(cache_dir, *, quick: bool = False, workers: int = 1,
+                             false_alarm_rate: float = 0.03) -> dict:
+    """Negative feedback instead of switching: its own detector, detection of small cracks.
+
+    The same calibration recipe (population from noise-free healthy rotors, conformal
+    threshold at ``false_alarm_rate`` on noisy ones) with plain negative feedback in region
+    II; detection of a/D :data:`COMPARE_DEPTHS` at whole-run-up SNR 30 and 40 dB on the first
+    :data:`COMPARE_SIZES` ``["cracked"]`` rotors of the study's cracked set (fresh, the same
+    rotors the switching numbers use). No false-alarm test set: the rates compare at the same
+    nominal threshold rank.
+    """
+    from dataclasses import replace
+
+    n = {k: (4 if quick else v) for k, v in COMPARE_SIZES.items()}
+    cal = [replace(c, switching=False) for c in
+           sample_cases(n["calibration"], (), False, True, SEEDS["calibration"])]
+    crk = [replace(c, switching=False) for c in
+           sample_cases(n["cracked"], (), False, True, SEEDS["cracked"])]
+    runs = cached_runs(cal, cache_dir, label="negative feedback: healthy", workers=workers)
+    clean = set_features(runs, [(i, None, 0) for i in range(len(cal))], cache_dir,
+                         "negfb calibration clean")
+    noisy = set_features(runs, _draws(len(cal), None, 12, CAL_DRAWS, SNR_II_RANGE_DB),
+                         cache_dir, "negfb calibration noisy")
+    det = LineRatioDetector(false_alarm_rate=false_alarm_rate).fit_population(clean["R"])
+    det.fit_threshold(noisy["R"], noisy["sigma"])
+    levels = [30.0 - REGION_II_OFFSET_DB, 40.0 - REGION_II_OFFSET_DB]
+    out = {}
+    for d in COMPARE_DEPTHS:
+        rr = cached_runs(with_depth(crk, d), cache_dir, label=f"negative feedback: a/D {d:g}",
+                         workers=workers)
+        f = set_features(rr, _draws(len(crk), levels, 44 + int(1000 * d)), cache_dir,
+                         f"negfb cracked {d:g}")
+        p = det.predict(f["R"], f["sigma"])
+        for s in levels:
+            m = f["snr_set"] == s
+            out.setdefault(f"{d:g}", {})[f"{s + REGION_II_OFFSET_DB:g}"] = _rate(
+                int(p[m].sum()), int(m.sum()))
+    return {"detection": out, "sizes": n, "threshold": det.threshold_}
+
+
+def calibrate_bundled(path, cache_dir, quick: bool = False, workers: int = 2) -> Path:
+    """Run the study and write the bundled detector JSON (with its domain and measured rates).
+
+    Command (about 640 short run-ups, ~30 min on one core the first time; minutes after)::
+
+        python -m rotorlab.diagnosis.crack_study src/rotorlab/data/crack_detector_default.json \
+            results/cache/crack_runs
+    """
+    st = run_study(cache_dir, quick=quick, workers=workers)
     return st["detector"].save(path, lowpass_hz=150.0, channel="disk1.v",
                                criticals_hz=[float(np.mean(v)) for v in zip(
                                    st["detector"].domain["criticals_hz_min"],
@@ -227,5 +276,5 @@ if __name__ == "__main__":  # pragma: no cover
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
     out = calibrate_bundled(sys.argv[1], sys.argv[2] if len(sys.argv) > 2 else
-                            "results/diagnosis/crack_cache")
-    print(out, math.nan)
+                            "results/cache/crack_runs")
+    print(out)
