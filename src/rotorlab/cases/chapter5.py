@@ -9,19 +9,19 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from rotorlab.cases.base import CaseOutput, ValidationRow
+from rotorlab.cases.base import CaseOutput, ValidationRow, thesis_value
 from rotorlab.data import path as data_path
 from rotorlab.report import Report
 
-#: Thesis reference values (sec. 5.7.2, 5.6, 5.9) -- for the "thesis" column only.
-THESIS_CONTROLLER_ORDER_FULL = 29
-THESIS_CONTROLLER_ORDER_REDUCED = 10
-THESIS_DISK2_REDUCTION_MU_VS_DERIVATIVE = 0.30
-THESIS_AFFC_CLAIM = ("works at the design frequency, performance deteriorates at 19.995 Hz, "
-                     "nearly zero effect at 19.95 Hz")
-THESIS_RAMP_CLAIM = "conventional AFFC cannot cope with the 20 -> 25 Hz ramp (20-30 s)"
-THESIS_ANF_CLAIM = "ANF error at 200 Hz sampling quite large, especially at higher frequencies"
-THESIS_SPECTRUM_CLAIM = "control-signal spectrum shows 20, 40 and 60 Hz under misalignment"
+#: Thesis reference values (sec. 5.7.2, 5.6, 5.9), read from thesis_figures.toml -- for the
+#: "thesis" column only.
+THESIS_CONTROLLER_ORDER_FULL = thesis_value("chapter5.controller_order_full")
+THESIS_CONTROLLER_ORDER_REDUCED = thesis_value("chapter5.controller_order_reduced")
+THESIS_DISK2_REDUCTION_MU_VS_DERIVATIVE = thesis_value("chapter5.disk2_reduction_mu_vs_derivative")
+THESIS_AFFC_CLAIM = thesis_value("chapter5.affc_claim")
+THESIS_RAMP_CLAIM = thesis_value("chapter5.ramp_claim")
+THESIS_ANF_CLAIM = thesis_value("chapter5.anf_claim")
+THESIS_SPECTRUM_CLAIM = thesis_value("chapter5.spectrum_claim")
 
 
 def config_path() -> Path:

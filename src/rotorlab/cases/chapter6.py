@@ -31,14 +31,17 @@ from rotorlab.data import path as data_path
 from rotorlab.report import Report
 
 #: Thesis reference values (sec. 6.5) -- for the "thesis" column only.
-THESIS_BANDS = {"P-PI": "0-40 Hz and > 220 Hz", "LSDP low": "0-35 Hz and > 220 Hz",
-                "hybrid": "0-55 Hz and > 220 Hz"}
-THESIS_HIGH_GAIN = "0-70 Hz; amplified 240-375 Hz; reduced only above 375 Hz"
-THESIS_CROSSOVER = "P-PI and LSDP 40-230 Hz; hybrid 75-230 Hz"
+THESIS_BANDS = thesis_value("chapter6.bands_text")
+THESIS_HIGH_GAIN = thesis_value("chapter6.high_gain_text")
+THESIS_CROSSOVER = thesis_value("chapter6.crossover_text")
 THESIS_ABRUPT_UM = tuple(thesis_value("chapter6.abrupt_max_error_um"))
 THESIS_TRAVEL_UM = tuple(thesis_value("chapter6.travel_max_error_um"))
 THESIS_TORQUE_RATIO = thesis_value("chapter6.high_gain_torque_ratio")
 THESIS_UNSTABLE_START_MM = thesis_value("chapter6.unstable_start_mm")
+THESIS_LOW_EDGE_HZ = thesis_value("chapter6.suppression_low_edge_hz")
+THESIS_HIGH_LOW_EDGE_HZ = thesis_value("chapter6.high_gain_low_edge_hz")
+THESIS_HIGH_AMPLIFIED_TO_HZ = thesis_value("chapter6.high_gain_amplified_to_hz")
+THESIS_FIRST_CROSSOVER_HZ = thesis_value("chapter6.first_crossover_hz")
 
 
 def config_path() -> Path:
@@ -82,7 +85,7 @@ def _rows(s: dict) -> list[ValidationRow]:
     for nm, lab in (("P-PI", "P-PI"), ("LSDP low", "LSDP (1e7)"), ("hybrid", "hybrid")):
         b = d[nm]["suppression_bands_hz"]
         lo_edge = b[0][1]
-        thesis_edge = {"P-PI": 40.0, "LSDP low": 35.0, "hybrid": 55.0}[nm]
+        thesis_edge = THESIS_LOW_EDGE_HZ[nm]
         rows.append(_row("Figure 6.6a", f"{lab}: input-disturbance suppression bands "
                          "(|1/(1+L)| < 1)", THESIS_BANDS[nm], _bands(b),
                          "low band edge within 25 %", abs(lo_edge / thesis_edge - 1) <= 0.25,
@@ -93,13 +96,16 @@ def _rows(s: dict) -> list[ValidationRow]:
     rows.append(_row("Figure 6.6b", "high-gain LSDP (1e8): suppression / amplification",
                      THESIS_HIGH_GAIN, f"suppressed {_bands(b)}; amplified "
                      + ", ".join(f"{a:.0f}-{c:.0f} Hz" for a, c in amp),
-                     "low edge within 25 %, amplification reaching 300-450 Hz",
-                     abs(b[0][1] / 70 - 1) <= 0.25 and 300 <= b[-1][0] <= 450, ""))
+                     "low edge within 25 %, amplification end within 20 %",
+                     abs(b[0][1] / THESIS_HIGH_LOW_EDGE_HZ - 1) <= 0.25
+                     and abs(b[-1][0] / THESIS_HIGH_AMPLIFIED_TO_HZ - 1) <= 0.2, ""))
     xo = {k: d[k]["gain_crossovers_hz"] for k in ("P-PI", "LSDP low", "hybrid")}
     rows.append(_row("Figure 6.7a", "loop gain crossover frequencies (Hz)", THESIS_CROSSOVER,
                      "; ".join(f"{k}: {v[0]:.0f}-{v[-1]:.0f}" for k, v in xo.items()),
-                     "first crossover within 25 %", abs(xo["P-PI"][0] / 40 - 1) <= 0.25
-                     and abs(xo["hybrid"][0] / 75 - 1) <= 0.25, ""))
+                     "first crossover within 25 %",
+                     abs(xo["P-PI"][0] / THESIS_FIRST_CROSSOVER_HZ["P-PI"] - 1) <= 0.25
+                     and abs(xo["hybrid"][0] / THESIS_FIRST_CROSSOVER_HZ["hybrid"] - 1) <= 0.25,
+                     ""))
     sv = s["servo"]
     nomv, rng = sv["nominal"], sv["over_range"]
     rows.append(_row("Sec. 6.5.1", "margins at 20 mm / 25 kg: Ms, Mt, signed phase margin, "

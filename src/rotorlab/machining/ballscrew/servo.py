@@ -76,7 +76,7 @@ def _grid(models, f=None, n=1500):
     return np.unique(np.concatenate([f, *extra]))
 
 
-def servo_margins(model, axis: AxisDesign, freq_hz=None) -> dict:
+def servo_margins(model, axis: AxisDesign, freq_hz=None, refine: bool = True) -> dict:
     """Margins of one loop (see the module docstring).
 
     Parameters
@@ -86,7 +86,9 @@ def servo_margins(model, axis: AxisDesign, freq_hz=None) -> dict:
     axis : AxisDesign
         Axis controller.
     freq_hz : array_like, optional
-        Grid (Hz); default 0.05-5000 Hz, 4000 points.
+        Grid (Hz); default 0.05-5000 Hz, 3000 points plus 801 around the plant resonance.
+    refine : bool
+        Refine each gain crossover by Brent's method (else log-linear interpolation).
 
     Returns
     -------
@@ -101,7 +103,7 @@ def servo_margins(model, axis: AxisDesign, freq_hz=None) -> dict:
     cl = closed_loop(model, axis)
     poles = lti.poles(cl)
     stable = bool(np.all(poles.real < 0))
-    cr = _crossings(f, L, lambda x: loop_gain(model, axis, [x])[0])
+    cr = _crossings(f, L, (lambda x: loop_gain(model, axis, [x])[0]) if refine else None)
     dm = [np.radians(np.mod(pm, 360.0)) / (2 * np.pi * fc) for fc, pm in cr]
     # reference-to-F1 closed loop = -(noise on x2 to F1); torque = F1 / n
     nt = lti.freq_response(cl[4, 0], 2 * np.pi * f)[:, 0, 0] / model.n
@@ -140,7 +142,8 @@ def grid_margins(spec, axis_at, masses, positions, freq_hz=None) -> dict:
     for m in masses:
         rs, rm = [], []
         for c in positions:
-            r = servo_margins(ballscrew_model(spec, c, m), axis_at(m, c), f)
+            mod = ballscrew_model(spec, c, m)
+            r = servo_margins(mod, axis_at(m, c), _grid([mod], f, n=1200), refine=False)
             rs.append(r["stable"])
             rm.append(r["peak_sensitivity"])
             if r["stable"]:
