@@ -2,6 +2,7 @@ site_name: rotorlab
 site_description: Dynamics, fault diagnosis and active vibration control of rotating machinery and machine tools
 docs_dir: docs
 site_dir: site
+use_directory_urls: false   # the built site reads from file:// (search needs http: mkdocs serve)
 exclude_docs: |
   hooks/
   gen_config_reference.py
@@ -19,13 +20,14 @@ theme:
     primary: blue grey
 plugins:
   - search
-  - offline              # the built site works from file:// (search included)
   - mkdocstrings:
       default_handler: python
       handlers:
         python:
           paths: [src]
           options:
+            extensions:
+              - docs/hooks/griffe_rst.py:RstDocstrings
             docstring_style: numpy
             docstring_options:
               warn_unknown_params: false   # spec fields are documented as class Parameters

@@ -12,6 +12,7 @@ the ``rotorlab reproduce --quick`` report in ``.ci/run``: each must show one cha
 per chapter in its ``summary.json`` (finished and failed).
 """
 
+import dataclasses
 import json
 import os
 from pathlib import Path
@@ -120,5 +121,9 @@ def test_given_report(index, artifacts):
             shown = [s for s in check.sections if s["kind"] == "chapter" or s["title"] in failed]
             assert len(shown) == len(summary["chapters"]) + len(failed), check.sections
     assert len(check.screenshots) == len(check.chapters or check.sections)
+    (artifacts / f"{page.parent.name}-check.json").write_text(json.dumps(
+        dataclasses.asdict(check), indent=1), encoding="utf-8")
     print(f"{page}: {len(check.figures)} figures, {len(check.chapters)} chapters, "
           f"{check.pdf_pages} PDF pages; screenshots in {artifacts}")
+    for line in check.unlabelled():  # reported, not failed: the chapters own their figures
+        print(f"axis without a label: {line}")

@@ -31,6 +31,13 @@ _FIGURES_JS = """
 const done = arguments[arguments.length - 1];
 const figs = Array.from(document.querySelectorAll('figure.report-figure'));
 Promise.all(figs.map(async (f) => {
+  const r = await check(f);
+  r.unlabelled = f.dataset.unlabelled || '';
+  const cap = f.querySelector('figcaption');
+  r.caption = cap ? cap.textContent.slice(0, 120) : '';
+  return r;
+})).then(done, (e) => done([{id: 'script', kind: 'error', ok: false, why: String(e)}]));
+async function check(f) {
   const kind = f.dataset.kind;
   if (kind === 'png') {
     const img = f.querySelector('img');
@@ -44,7 +51,7 @@ Promise.all(figs.map(async (f) => {
   const traces = div ? div.querySelectorAll('g.trace, g.hm, .heatmaplayer image').length : 0;
   return {id: f.id, kind, ok: !!svg && traces > 0, why: (svg ? 'svg' : 'no svg') +
           ', ' + traces + ' traces'};
-})).then(done, (e) => done([{id: 'script', kind: 'error', ok: false, why: String(e)}]));
+}
 """
 
 _SECTIONS_JS = """
@@ -89,6 +96,11 @@ class BrowserCheck:
     def chapters(self) -> list[dict]:
         """The ``section.chapter`` elements (id, title)."""
         return [s for s in self.sections if s["kind"] == "chapter"]
+
+    def unlabelled(self) -> list[str]:
+        """Figures with an axis lacking a label (``figure-3 (caption): axes 0: y``)."""
+        return [f"{f['id']} ({f.get('caption', '')}): {f['unlabelled']}" for f in self.figures
+                if f.get("unlabelled")]
 
     def problems(self) -> list[str]:
         """Everything wrong, one line each (empty: the page passed)."""
