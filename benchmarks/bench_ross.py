@@ -75,6 +75,7 @@ def main(argv=None) -> int:
         speeds = np.linspace(0.0, 2 * np.pi * 60.0, n_speeds)
         nf = 6
         campbell(model, speeds[:2] / (2 * np.pi), n_whirls=nf)  # warm-up (imports)
+        rr.run_campbell(speeds[:2], frequencies=nf)                 # and ROSS's first call
         t_ross, camp = best(lambda: rr.run_campbell(speeds, frequencies=nf), 1)  # slow
         t_ours, res = best(lambda: campbell(model, speeds / (2 * np.pi), n_whirls=nf), repeat)
         f = res.data["freq_hz"].values

@@ -8,7 +8,8 @@ speed ramp 10 -> 20 Hz in ``T`` s through the first critical (~14.6 Hz), from re
 Accuracy of every path: the largest deviation of the two disks' displacements from a
 converged reference (DOP853 at rtol 1e-11), relative to the largest reference amplitude.
 rotorlab paths: implicit HHT-alpha (alpha -0.05) at rtol 1e-5 / 1e-6 / 1e-7; explicit DOP853
-at rtol 1e-6 (its step is set by the stiffest element mode, whatever the tolerance).
+at rtol 1e-6 (its step is set by the stiffest element mode, whatever the tolerance);
+the condensed model (``reduce_for_runup``: disks and bearings kept) with DOP853.
 ROSS (if importable): ``Rotor.run_time_response(speed_array, F, t, method="newmark")`` with
 fixed steps dt (its Newmark is the average-acceleration rule), forces from
 ``unbalance_force_over_time`` (same sign convention), at several dt to find the one that
@@ -97,6 +98,22 @@ def main(argv=None) -> int:
         rows.append((f"rotorlab HHT-alpha rtol {rtol:g}", t, err(r), r.data.attrs["steps_accepted"]))
     t, r = best(lambda: run("explicit", 1e-6), 1)
     rows.append(("rotorlab DOP853 rtol 1e-6", t, err(r), r.data.attrs["steps_accepted"]))
+    # condensed path: static condensation onto the disks and bearings (reduce_for_runup),
+    # DOP853; its error includes the condensation error against the full model
+    from rotorlab.rotor.reduction import reduce_for_runup
+
+    cond = reduce_for_runup(model)
+    simulate_runup(cond, short.replace(method="explicit"))
+
+    def run_c(rtol):
+        spec = RunupSpec(profile=prof, rtol=rtol, atol=1e-13, sample_rate_hz=fs, gravity=False,
+                         initial_state="zero", output_stations=["d1", "d2"], method="explicit")
+        return simulate_runup(cond, spec)
+
+    for rtol in (1e-6, 1e-9):
+        t, r = best(lambda rtol=rtol: run_c(rtol))
+        rows.append((f"rotorlab condensed DOP853 rtol {rtol:g}", t, err(r),
+                     r.data.attrs["steps_accepted"]))
     try:
         import ross as rs
     except ImportError:

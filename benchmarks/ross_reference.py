@@ -15,8 +15,9 @@ Writes (numpy .npz, SI units, speeds in rad/s as ROSS takes them):
 * ``ross_campbell_reference.npz``: ``Rotor.run_campbell`` damped frequencies ``wd`` (rad/s)
   and log decrements of the same rotor;
 * ``ross_table_rotor.toml``: the same rotor with speed-dependent bearing tables (saved by
-  ``Rotor.save``: read back by rotorlab's ROSS reader), and ``ross_table_campbell.npz`` with its
-  Campbell ``wd`` and log decrements.
+  ``Rotor.save``: read back by rotorlab's ROSS reader), ``ross_table_campbell.npz`` with its
+  Campbell ``wd`` and log decrements, and ``ross_table_unbalance.npz`` with its unbalance
+  response (same unbalances and speeds as above).
 """
 
 from __future__ import annotations
@@ -65,6 +66,11 @@ def main() -> int:
              wd=np.asarray(camp.wd), log_dec=np.asarray(camp.log_dec),
              kxx_at=np.array([b0.kxx_interpolated(s) for s in ts]),
              ross_version=rs.__version__)
+    resp = table_rotor.run_unbalance_response(node=[2, 4], unbalance_magnitude=[1e-3, 5e-4],
+                                              unbalance_phase=[0.3, 0.0], frequency=speeds)
+    fr = np.asarray(resp.forced_resp)
+    np.savez(DATA / "ross_table_unbalance.npz", speeds_rad_s=speeds, x=fr[0::NDOF][:nn].T,
+             y=fr[1::NDOF][:nn].T, ross_version=rs.__version__)
     print("wrote", DATA)
     return 0
 

@@ -101,3 +101,20 @@ def test_save_load_units_and_plots(tmp_path):
     assert back.data["speed_hz"].attrs["units"] == "Hz"
     res.plot()
     res.plot_polar()
+
+
+def test_speed_dependent_bearings_match_ross():
+    # Reference: ROSS 2.3.0 run_unbalance_response on the rotor with a tabled bearing
+    # (coefficients evaluated at each speed by ROSS's interpolation).
+    path = DATA / "ross_table_unbalance.npz"
+    if not path.exists():
+        pytest.skip("run benchmarks/ross_reference.py to create ross_table_unbalance.npz")
+    ref = np.load(path)
+    model = build_fe_model(read_ross(DATA / "ross_table_rotor.toml"))
+    assert model.meta.get("speed_bearings")
+    ubs = [Unbalance("n2", 1e-3, 0.3), Unbalance("n4", 5e-4, 0.0)]
+    res = unbalance_response(model, ref["speeds_rad_s"] / (2 * np.pi), ubs,
+                             stations=[f"n{i}" for i in range(ref["x"].shape[1])])
+    for ours, theirs in (("X_u", ref["x"]), ("X_v", ref["y"])):
+        scale = np.max(np.abs(theirs))
+        assert np.max(np.abs(res.data[ours].values - theirs)) <= 1e-6 * scale

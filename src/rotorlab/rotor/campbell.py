@@ -362,8 +362,10 @@ def campbell(model: LinearRotorModel, speeds_hz: Sequence[float], n_whirls: int 
     whirl = np.zeros((ns, nm), dtype=int)
     prev_vecs = None
     prev_f = None
+    start = None
     for k, sp in enumerate(s):
-        lam, vecs = damped_modes(model, 2 * np.pi * sp, n_cand)
+        lam, vecs = damped_modes(model, 2 * np.pi * sp, n_cand, start=start)
+        start = (lam, vecs)
         w, _, vecs = whirl_directions(model, lam, vecs, station)
         f = lam.imag / (2 * np.pi)
         if len(lam) < nm:

@@ -250,7 +250,7 @@ def state_matrix(model: LinearRotorModel, omega: float = 0.0) -> np.ndarray:
 
 
 def damped_modes(model: LinearRotorModel, omega: float = 0.0, n_modes: int | None = None,
-                 *, return_left: bool = False):
+                 *, return_left: bool = False, start: tuple | None = None):
     """Damped complex eigenvalues and eigenvectors at spin speed ``omega``.
 
     Parameters
@@ -267,6 +267,9 @@ def damped_modes(model: LinearRotorModel, omega: float = 0.0, n_modes: int | Non
     return_left : bool
         Also return the full right and left state eigenvector matrices (for modal
         superposition).
+    start : (lam, vecs), optional
+        Modes of a nearby speed (e.g. the previous Campbell speed): the start vector of the
+        Arnoldi iteration (fewer iterations, same result).
 
     Returns
     -------
@@ -280,7 +283,7 @@ def damped_modes(model: LinearRotorModel, omega: float = 0.0, n_modes: int | Non
     if return_left:
         lam_all, Y, X = sla.eig(state_matrix(model, omega), left=True, right=True)
     else:
-        lam_all, X = _eig_lowest(model, omega, n_modes)
+        lam_all, X = _eig_lowest(model, omega, n_modes, start)
     scale = np.max(np.abs(lam_all)) if lam_all.size else 1.0
     keep = np.flatnonzero(lam_all.imag > 1e-9 * max(scale, 1.0))
     keep = keep[np.argsort(np.abs(lam_all[keep]), kind="stable")]
@@ -298,7 +301,8 @@ def damped_modes(model: LinearRotorModel, omega: float = 0.0, n_modes: int | Non
 ARNOLDI_MIN_STATES = 160
 
 
-def _eig_lowest(model: LinearRotorModel, omega: float, n_modes: int | None):
+def _eig_lowest(model: LinearRotorModel, omega: float, n_modes: int | None,
+                start: tuple | None = None):
     """Eigenvalues/vectors of the state matrix at ``omega``: all (dense LAPACK), or, for large
     models and few modes, the ``2 n_modes + 8`` of lowest ``|lambda|`` by shift-invert
     Arnoldi (ARPACK, tolerance 0 = machine precision; Lehoucq, Sorensen & Yang 1998) around a
@@ -331,8 +335,16 @@ def _eig_lowest(model: LinearRotorModel, omega: float, n_modes: int | None):
         return np.concatenate([x, a + sig * x])
 
     k = 2 * n_modes + 8
+    v0 = None
+    if start is not None:  # the previous speed's modes span nearly the wanted subspace
+        lam0, vec0 = start
+        v0 = np.real(np.concatenate([vec0.sum(axis=1), (vec0 * lam0[None, :]).sum(axis=1)
+                                     / max(float(np.max(np.abs(lam0))), 1.0)]))
+        if not np.all(np.isfinite(v0)) or not np.any(v0):
+            v0 = None
     try:
-        lam, X = eigs(LinearOperator((m, m), matvec=op, dtype=float), k=k, which="LM", tol=0.0)
+        lam, X = eigs(LinearOperator((m, m), matvec=op, dtype=float), k=k, which="LM", tol=0.0,
+                      v0=v0)
     except (ArpackNoConvergence, ArpackError, RuntimeError, ValueError):
         return np.linalg.eig(state_matrix(model, omega))
     return sig + 1.0 / lam, X
