@@ -46,6 +46,10 @@ def app():
     ('[ballscrew.control]\nmass_grid = [45.0, 25.0]\n', "mass_grid"),
     ('[other]\nx = 1\n', "ballscrew"),
     ('[ballscrew\n', "TOML"),
+    ('[ballscrew]\ntorque_limit = "0.01 N*m"\n', "static load"),
+    ('[ballscrew]\nlinear_encoder_resolution = "0 nm"\n', "linear_encoder_resolution"),
+    ('[ballscrew]\nestimated_mass = "50 kg"\n', "estimated_mass"),
+    ('[ballscrew.drive]\ncarriage_mass = "20 kg"\n', "drive.carriage_mass"),
 ])
 def test_bad_input_exits_2_with_one_message(app, tmp_path, body, field):
     cfg = tmp_path / "bad.toml"
