@@ -10,9 +10,14 @@ a/D 0.237, Kn 2.1e8, Kt 5.6e8 N/m^2, 146 Hz, zeta 0.003, 2.6 kg, feed 0.1 mm/rev
   and with a feed-direction-only flexure (the experiments of Insperger et al. 2003);
 - chatter frequencies from simulation against eq 9.20 / 9.21 (Floquet multipliers);
 - HHT instantaneous frequency, STFT and tool-locus indicators (:mod:`rotorlab.signal.indicators`);
-- CNN accuracy on STFT and tool-locus images of the 12 x 20 grid at 20 dB SNR with a held-out,
-  stratified test split (:mod:`rotorlab.ml`); needs the optional torch;
-- spindle-speed regulation out of chatter (:mod:`rotorlab.machining.speed_regulation`).
+- chatter detection evaluated honestly (:mod:`rotorlab.ml.evaluation`): labels are the classes
+  the clean simulated signals show (stable / period two / quasi-periodic) next to the Floquet
+  types; speed-blocked and depth-blocked folds of the 12 x 20 grid and an independent set (other
+  seeds, structure jittered +-5 %), 20 dB SNR; one-feature thresholds and features + gradient
+  boosting beside the CNNs (tool locus, STFT; optional torch), Wilson 95 % intervals;
+- a streaming monitor with a saved model (:mod:`rotorlab.ml.model`): latency after depth steps;
+- spindle-speed regulation inside one simulation (:func:`rotorlab.machining.speed_regulation.
+  regulate_closed_loop`).
 
 Thesis values appear only in the "thesis" column of the table.
 """

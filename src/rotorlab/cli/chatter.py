@@ -105,7 +105,9 @@ def _report(cfg, config: Path, summary, plots, regs, C, stage: Path) -> None:
         s = summary["cnn"]
         acc = s["test_accuracy"]
         rep.section("CNN classifier", f"{s['image']} images, {s['n_points']} grid points "
-                    f"({s['n_train']} train / {s['n_test']} held out, stratified); held-out accuracy "
+                    f"({s['n_train']} train / {s['n_test']} held out, stratified random: this measures interpolation "
+                    "on the grid -- rotorlab.ml.evaluation has speed-blocked folds and an independent set); held-out "
+                    "accuracy "
                     + ("n/a" if acc is None else f"{100 * acc:.1f} %") + f", train {100 * s['train_accuracy']:.1f} %.")
         fig, ax = plt.subplots(figsize=(4, 3.5))
         ax.imshow(C, cmap="Blues")

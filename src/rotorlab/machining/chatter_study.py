@@ -209,7 +209,9 @@ def _cnn(cfg, workers: int) -> tuple[dict, np.ndarray]:
     clf = ChatterCNN(epochs=c.epochs, random_state=c.random_state).fit(X[~test], y[~test])
     pred = clf.predict(X[test])
     C = confusion_matrix(y[test], pred, list(range(len(LABELS))))
-    summary = {"image": c.image, "n_points": int(y.size), "n_train": int((~test).sum()),
+    summary = {"image": c.image, "split": "stratified random (measures interpolation on the grid; speed-blocked "
+               "folds and an independent set: rotorlab.ml.evaluation.evaluate, chapter-9 case)",
+               "n_points": int(y.size), "n_train": int((~test).sum()),
                "n_test": int(test.sum()),
                "class_counts": dict(zip(LABELS, np.bincount(y, minlength=len(LABELS)).tolist(), strict=True)),
                "test_accuracy": float(np.mean(pred == y[test])) if test.any() else None,
