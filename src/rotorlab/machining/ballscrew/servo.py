@@ -336,13 +336,14 @@ class LoopBode(Result):
         ax = np.asarray(ax).ravel()
         d = self.data
         f = d["freq_hz"].values
-        for c in d["controller"].values:
+        for i, c in enumerate(d["controller"].values):
             s = d.sel(controller=c)
-            ax[0].loglog(f, s["L_mag"], label=str(c), lw=0.9)
-            ax[1].semilogx(f, s["L_phase_deg"], lw=0.9)
-            ax[2].loglog(f, s["S_mag"], lw=0.9)
-            ax[2].loglog(f, s["T_mag"], "--", lw=0.9)
-            ax[3].loglog(f, s["noise_to_torque_Nm_per_um"], lw=0.9)
+            col = f"C{i}"                                # one colour per controller
+            ax[0].loglog(f, s["L_mag"], color=col, label=str(c), lw=0.9)
+            ax[1].semilogx(f, s["L_phase_deg"], color=col, lw=0.9)
+            ax[2].loglog(f, s["S_mag"], color=col, lw=0.9)
+            ax[2].loglog(f, s["T_mag"], "--", color=col, lw=0.9)
+            ax[3].loglog(f, s["noise_to_torque_Nm_per_um"], color=col, lw=0.9)
         ax[0].axhline(1.0, color="k", lw=0.5)
         ax[0].set_ylabel("|L|")
         ax[0].legend(fontsize=7)
