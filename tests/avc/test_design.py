@@ -196,3 +196,30 @@ def test_derivative_matched_at_one_speed(design):
     a_d = avc.unbalance_response(d.plant, Kder, [f0], spec.unbalance_me)[0, 0]
     assert matched and kd > 1e-9
     assert a_d == pytest.approx(a_mu, rel=0.01)
+
+
+def test_sampled_real_margin_is_frequency_free_and_consistent(design):
+    # Second method for the loop: the destabilising real stiffness change found by the
+    # frequency-free bisection puts a pole of the sampled loop on the unit circle when the
+    # loop is rebuilt with python-control (LFT closed, ZOH by control.sample_system,
+    # control.feedback with the discrete controller).
+    from rotorlab.avc.plant import uncertain_plant
+
+    spec, d = design
+    rm = d.rs_real_margin
+    assert rm is not None
+    assert rm["robustly_stable"] == (rm["alpha"] > 1.0)
+    assert rm["robustly_stable"]                       # agrees with the mixed-mu verdict
+    if rm["delta"] is None:
+        return
+    unc, _ = uncertain_plant(spec.plant)
+    m = len(spec.plant.uncertain_supports)
+
+    def radius(scale):
+        Dl = np.diag(scale * np.asarray(rm["delta"]))
+        A = np.asarray(unc.A) + np.asarray(unc.B)[:, :m] @ Dl @ np.asarray(unc.C)[:m]
+        G = control.ss(A, np.asarray(unc.B)[:, m:m + 1], avc.UM * np.asarray(unc.C)[m:m + 1], 0)
+        Gd = control.sample_system(G, d.reduced_d.dt, method="zoh")
+        return float(np.max(np.abs(control.poles(control.feedback(Gd, d.reduced_d, sign=+1)))))
+
+    assert radius(0.98) < 1.0 < radius(1.02)

@@ -50,7 +50,8 @@ __all__ = ["MuWeights", "AvcSpec", "MuDesign", "design_mu", "generalized_plant",
            "discretise", "robust_grid_check", "match_derivative", "derivative_controller",
            "unbalance_response",
            "cancellation_study", "closed_loop_plant_d", "UM",
-           "check_open_loop_range", "sampled_rs_mu", "w_plane", "sampled_generalized_plant"]
+           "check_open_loop_range", "sampled_rs_mu", "sampled_real_margin", "w_plane",
+           "sampled_generalized_plant"]
 
 UM = 1e6
 """Micrometres per metre: the controllers' measurement unit."""
@@ -336,6 +337,9 @@ class MuDesign:
         every controller.
     dgk : dict or None
         Summary of the D,G-K iteration (``dgk_iterations`` > 0).
+    rs_real_margin : dict
+        :func:`sampled_real_margin` of the reduced discrete controller: the frequency-free
+        check of the robust-stability verdict.
     P : control.StateSpace
     plant : RotorPlant
     elapsed_s : float
@@ -358,6 +362,7 @@ class MuDesign:
     rp_mixed_mu: float = float("nan")
     nominal_performance: dict | None = None
     dgk: dict | None = None
+    rs_real_margin: dict | None = None
 
     @property
     def robust_performance_possible(self) -> bool:
@@ -387,7 +392,8 @@ class MuDesign:
                 "robust_performance_mixed_mu": self.rp_mixed_mu,
                 "nominal_performance_bound": self.nominal_performance,
                 "robust_performance_possible": self.robust_performance_possible,
-                "dgk": self.dgk, "elapsed_s": self.elapsed_s}
+                "dgk": self.dgk, "robust_stability_real_margin": self.rs_real_margin,
+                "elapsed_s": self.elapsed_s}
 
 
 def sampled_rs_mu(spec: AvcSpec, Kd, omega=None) -> dict:
@@ -428,6 +434,68 @@ def sampled_rs_mu(spec: AvcSpec, Kd, omega=None) -> dict:
     mc = np.array([mu_upper(M[:, :, i], cb)[0] for i in range(w.size)])
     return {"mu_mixed": float(mm.max()), "mu_complex": float(mc.max()), "omega": w,
             "mu_mixed_curve": mm}
+
+
+def sampled_real_margin(spec: AvcSpec, Kd, n_grid: int = 9) -> dict:
+    """Frequency-free robust-stability margin of the sampled loop for real stiffness changes.
+
+    For a real ``delta`` the continuous LFT plant (:func:`rotorlab.avc.plant.uncertain_plant`)
+    is closed with ``w = diag(delta) z``, sampled with a ZOH and closed with the discrete
+    controller ``Kd``; the loop is stable when every eigenvalue has ``|z| < 1``.  Along
+    directions of the cube boundary (``n_grid`` points per parameter) the smallest scale
+    ``alpha`` that destabilises is found by bisection (:func:`rotorlab.control.mu_peak.
+    real_stability_margin` in discrete time): no frequency grid, so no narrow real-mu peak
+    can be missed.  Robust stability over the range needs ``alpha > 1``; ``1/alpha`` is a
+    lower bound of the loop's real mu.
+
+    Returns
+    -------
+    dict
+        ``alpha`` (inf if nothing up to 100 destabilises), ``mu_lower`` (1/alpha), ``delta``
+        (the destabilising direction scaled) and ``robustly_stable`` (alpha > 1).
+    """
+    from scipy.linalg import expm
+
+    unc, _ = uncertain_plant(spec.plant)
+    m = len(spec.plant.uncertain_supports)
+    A, B, C, D = (np.asarray(getattr(unc, k), float) for k in "ABCD")
+    Bw, Bi, Cz, Cy = B[:, :m], B[:, m:m + 1], C[:m], C[m:m + 1]
+    Dzw = D[:m, :m]
+    T = float(Kd.dt)
+    Ak, Bk, Ck, Dk = (np.atleast_2d(np.asarray(getattr(Kd, k), float)) for k in "ABCD")
+    n, nk = A.shape[0], Ak.shape[0]
+
+    def radius(delta):
+        Dl = np.diag(delta)
+        Ad_ = A + Bw @ Dl @ np.linalg.solve(np.eye(m) - Dzw @ Dl, Cz)
+        E = np.zeros((n + 1, n + 1))
+        E[:n, :n], E[:n, n:] = Ad_ * T, Bi * T
+        X = expm(E)
+        Ad, Bd = X[:n, :n], X[:n, n:]
+        Acl = np.block([[Ad + Bd @ Dk * UM @ Cy, Bd @ Ck], [Bk * UM @ Cy, Ak]]) if nk else \
+            Ad + Bd @ Dk * UM @ Cy
+        return float(np.max(np.abs(np.linalg.eigvals(Acl))))
+
+    if radius(np.zeros(m)) >= 1:
+        return {"alpha": 0.0, "mu_lower": float("inf"), "delta": [0.0] * m,
+                "robustly_stable": False}
+    g = np.linspace(-1, 1, n_grid)
+    mesh = np.array(np.meshgrid(*([g] * m), indexing="ij")).reshape(m, -1).T
+    dirs = mesh[np.max(np.abs(mesh), axis=1) > 1 - 1e-12]
+    best, bv = np.inf, None
+    amax = 100.0
+    for v in dirs:
+        if radius(amax * v) < 1:
+            continue
+        lo_, hi_ = 0.0, amax
+        for _ in range(40):
+            mid = 0.5 * (lo_ + hi_)
+            lo_, hi_ = (lo_, mid) if radius(mid * v) >= 1 else (mid, hi_)
+        if hi_ < best:
+            best, bv = hi_, v
+    return {"alpha": float(best), "mu_lower": 0.0 if not np.isfinite(best) else 1.0 / best,
+            "delta": None if bv is None else (best * bv).tolist(),
+            "robustly_stable": bool(best > 1.0)}
 
 
 def design_mu(spec: AvcSpec, total_timeout: float = 300.0) -> MuDesign:
@@ -476,6 +544,7 @@ def design_mu(spec: AvcSpec, total_timeout: float = 300.0) -> MuDesign:
     Kr = red.controller
     Krd = discretise(Kr, spec.fs_hz)
     rs = sampled_rs_mu(spec, Krd)
+    rm = sampled_real_margin(spec, Krd)
     from rotorlab.control import dgk, lti
     from rotorlab.control.mu_peak import mu_peak
 
@@ -491,7 +560,7 @@ def design_mu(spec: AvcSpec, total_timeout: float = 300.0) -> MuDesign:
     return MuDesign(K, Kr, discretise(K, spec.fs_hz), discretise(Kr, spec.fs_hz), int(K.nstates), int(Kr.nstates), float(res.peak_mu),
                     [float(h) for h in res.history], float(red.peak),
                     rs["mu_mixed"], rs["mu_complex"], P, plant,
-                    time.perf_counter() - t0, float(rp), nom, dg)
+                    time.perf_counter() - t0, float(rp), nom, dg, rm)
 
 
 def _dense_grid(sys, n=600):

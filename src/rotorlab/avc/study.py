@@ -301,8 +301,11 @@ def run_avc_study(spec: avc.AvcSpec, *, quick: bool = False, parts=("all",)) -> 
         g["ramp_peak_50_percent"] = {"measured": r["peak_reduction"]["hybrid"],
                                      "met": r["peak_reduction"]["hybrid"] >= 0.5}
     sim_ok = s["robust_grid_simulation"]["all_bounded"]
+    rm = des.rs_real_margin or {}
     g["robust_stability"] = {"mixed_mu": des.rs_mixed_mu, "grid_stable": grid["stable"],
                              "grid_simulation_bounded": sim_ok,
-                             "met": bool(des.rs_mixed_mu < 1.0 and grid["stable"] and sim_ok)}
+                             "real_margin_alpha": rm.get("alpha"),
+                             "met": bool(des.rs_mixed_mu < 1.0 and grid["stable"] and sim_ok
+                                         and rm.get("robustly_stable", True))}
     s["goals"] = g
     return AvcStudy(jsonable(s), res, des)

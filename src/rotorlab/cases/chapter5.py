@@ -142,7 +142,10 @@ def _rows(s: dict) -> list[ValidationRow]:
     g = s["goals"]["robust_stability"]
     rows.append(ValidationRow(
         "Goal (eq 5.7)", "robust stability over k1, k6 in the range (mixed mu; grid eigenvalues)",
-        "robustly stable", f"mixed mu {g['mixed_mu']:.3f}; grid eigenvalues stable: "
+        "robustly stable", f"mixed mu {g['mixed_mu']:.3f}"
+        + ("" if g.get("real_margin_alpha") is None else
+           f"; frequency-free real margin: destabilising only at {g['real_margin_alpha']:.2f} x "
+           "the range") + "; grid eigenvalues stable: "
         f"{g['grid_stable']}; hybrid simulations on the grid bounded: "
         f"{g['grid_simulation_bounded']} (1X reductions "
         + ", ".join("n/a" if v is None else f"{v:.0f}" for v in

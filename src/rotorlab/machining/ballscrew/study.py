@@ -276,8 +276,9 @@ def run_ballscrew_study(st: BallScrewStudySpec, quick: bool = False) -> BallScre
     trav = {"P-PI": fixed["P-PI"], "IGSLS": run_sched(False), "hybrid IGSLS": run_sched(True),
             "LSDP low": fixed["LSDP low"]}
     scenario("travel", trav, trav_ref, zero, st.travel_duration + 0.3, st.transient_s)
-    _sampled_scenarios(st, summ, res, {"P-PI": ppi, "LSDP low": lo, "LSDP high": hi,
-                                       "hybrid": hyb}, abrupt_ref, mill_ref, mill_d, quick)
+    _sampled_scenarios(st, summ, res, {"P-PI": ppi, "P-PI tuned": ppi_t, "LSDP low": lo,
+                                       "LSDP high": hi, "hybrid": hyb}, abrupt_ref, mill_ref,
+                       mill_d, quick)
     return BallScrewStudy(summ, res)
 
 
