@@ -335,7 +335,8 @@ def _cnn(rows, rep, out, summary, quick):
                                              zip(train["speed_rpm"].values, train["depth_m"].values, strict=True)], float)
     t_floq = time.perf_counter() - t0
     ind = simulate_dataset(points=independent_points(40 if quick else 120, random_state=1), size=32, workers=2)
-    names = ("threshold_spread", "threshold_coherent", "boosting", "cnn_locus") + (() if quick else ("cnn_stft",))
+    names = ("knn_coordinates", "threshold_spread", "threshold_coherent", "boosting", "cnn_locus") + (
+        () if quick else ("cnn_stft",))
     ev = evaluate(train, ind, classifiers=names, speed_blocks=5, depth_blocks=3 if quick else 4,
                   cnn_epochs=8 if quick else 20)
     ev.save(out / "chapter9_detection.nc")
@@ -390,6 +391,18 @@ def _cnn(rows, rep, out, summary, quick):
                 f"{s['fit_cpu_s'][n]['max']:.1f} CPU-s", "measured; baseline comparison", "qualitative",
                 ("A baseline (features + gradient boosting) matches or beats the CNN on stable vs chatter. "
                  if matched else "") + "3-block CNN on 32 x 32 images, labels = signal classes."))
+    if "cnn_locus" in sb:
+        cnn = sb["cnn_locus"]["binary_accuracy"]
+        base = {n: sb[n]["binary_accuracy"] for n in ("threshold_spread", "threshold_coherent", "boosting") if n in sb}
+        match = [n for n, v in base.items() if v >= cnn - 0.01]
+        rows.append(ValidationRow(
+            "Section 9.8", "does a non-deep baseline match the locus CNN? (stable vs chatter, speed-blocked folds)",
+            "CNN on the tool locus is the recommended detector",
+            f"CNN {100 * cnn:.1f} %; " + ", ".join(f"{n} {100 * v:.1f} %" for n, v in base.items()),
+            "report honestly", "qualitative",
+            ("Yes: " + ", ".join(match) + " match or beat the CNN within 1 point; " if match else "No; ")
+            + "the detection needs no deep network once the once-per-revolution section and the synchronous "
+              "residual are measured (the CNN learns the same from the locus image)."))
     rows.append(ValidationRow(
         "Section 9.7", "training time per fit (CPU s, max over folds)", "30-35 min (MATLAB, i7 laptop)",
         ", ".join(f"{n}: {v['max']:.2f}" for n, v in s["fit_cpu_s"].items()), "<= 60 s",

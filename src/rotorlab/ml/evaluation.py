@@ -10,6 +10,8 @@ classifier on the grid coordinates alone scores as well as a CNN). Here:
   seeds, random speeds and depths, and each point with its own structure (natural frequency,
   damping and both cutting coefficients jittered +-5 %), scored by classifiers trained on the
   whole grid;
+- a sanity check, **1-nearest neighbour on the grid coordinates alone** (no signal): it scores well
+  on a random split of a regular grid (interpolation) and must fall on blocked folds;
 - the classifiers side by side: a **one-feature threshold** (log once-per-revolution spread, the
   baseline of the issue; and the log coherent non-synchronous residual), **features + gradient
   boosting** (scikit-learn ``HistGradientBoostingClassifier`` on
@@ -38,6 +40,7 @@ __all__ = ["wilson_interval", "blocked_folds", "ThresholdClassifier", "FeatureBo
 
 #: Classifier keys of :func:`evaluate` and their descriptions.
 CLASSIFIERS = {
+    "knn_coordinates": "1-nearest neighbour on (speed, depth) alone, no signal (interpolation check)",
     "threshold_spread": "one-feature threshold: log once-per-revolution spread",
     "threshold_coherent": "one-feature threshold: log coherent non-synchronous residual",
     "boosting": "features + gradient boosting (HistGradientBoostingClassifier)",
@@ -216,6 +219,10 @@ def _scores(y, p) -> dict[str, Any]:
 def _make(name, random_state, cnn_epochs):
     from rotorlab.ml.features import FEATURE_NAMES
 
+    if name == "knn_coordinates":
+        from sklearn.neighbors import KNeighborsClassifier
+
+        return KNeighborsClassifier(n_neighbors=1), "coordinates"
     if name == "threshold_spread":
         return ThresholdClassifier(FEATURE_NAMES.index("log_spread")), "features"
     if name == "threshold_coherent":
@@ -236,6 +243,9 @@ def _make(name, random_state, cnn_epochs):
 def _inputs(ds, kind):
     from rotorlab.ml.chatter_dataset import dataset_arrays
 
+    if kind == "coordinates":  # speed in krpm, depth in mm: comparable scales
+        return np.stack([np.asarray(ds["speed_rpm"].values, float) / 1e3,
+                         np.asarray(ds["depth_m"].values, float) * 1e3], axis=1)
     return dataset_arrays(ds, kind)[0]
 
 
