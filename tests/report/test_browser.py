@@ -96,7 +96,9 @@ def test_per_command_report_lobes(tmp_path, artifacts):
     check = check_report(page, artifacts, prefix="lobes-")
     _assert_clean(check, page.read_text())
     assert len(check.figures) >= 1
-    assert [s["title"] for s in check.sections] == ["Lobes"]
+    source = page.read_text()
+    assert len(check.sections) == source.count('<section class="section"') >= 1
+    assert check.sections[0]["title"] == "Lobes"
     assert len(check.screenshots) == len(check.sections)
 
 

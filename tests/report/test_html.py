@@ -222,3 +222,83 @@ def test_plotly_ids_unique_when_chapters_are_combined():
     assert len(ids) == 2 and len(set(ids)) == 2
     for i in ids:
         assert f'getElementById("{i}")' in page
+
+
+def test_matplotlib_lines_copied_to_plotly():
+    """``interactive=True``: the plotly copy holds the same data, labels and scales."""
+    from rotorlab.report.figures import from_matplotlib
+
+    f = np.logspace(0, 3, 50)
+    fig, (mag, ph) = plt.subplots(2, 1)
+    mag.loglog(f, 1 / f, "b-", label="plant")
+    mag.loglog(f, 2 / f, "r--", label="controller")
+    mag.set(ylabel="magnitude (m/A)", title="Bode")
+    mag.legend()
+    ph.semilogx(f, -90 + 0 * f, "k:o", label="_phase")
+    ph.set(xlabel="frequency (Hz)", ylabel="phase (deg)")
+    copy = from_matplotlib(fig)
+    assert copy is not None and len(copy.data) == 3
+    np.testing.assert_allclose(np.asarray(copy.data[1].y, float), 2 / f)
+    assert copy.data[1].line.dash == "dash" and copy.data[2].mode == "lines+markers"
+    assert copy.data[2].showlegend is False
+    layout = copy.layout
+    assert layout.xaxis.type == "log" and layout.yaxis.type == "log"
+    assert layout.yaxis.title.text == "magnitude (m/A)"
+    assert layout.xaxis2.title.text == "frequency (Hz)" and layout.yaxis2.type is None
+    r = Report("R")
+    r.figure(fig, "Bode.", interactive=True)
+    assert 'data-kind="plotly"' in r.html()
+    plt.close(fig)
+
+
+def test_unsupported_matplotlib_figures_stay_png(tmp_path):
+    from rotorlab.report.figures import from_matplotlib
+
+    fig, ax = plt.subplots()
+    ax.bar([1, 2], [3, 4])
+    ax.set(xlabel="mode", ylabel="f (Hz)")
+    assert from_matplotlib(fig) is None
+    r = Report("R")
+    r.figure(fig, "Bars.", save_to=tmp_path / "bars.png", interactive=True)
+    assert 'data-kind="png"' in r.html() and (tmp_path / "bars.png").is_file()
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [0, 1])
+    ax.twinx().plot([0, 1], [1, 0])  # twin axes share a cell
+    assert from_matplotlib(fig) is None
+    plt.close("all")
+
+
+def test_spectrogram_copied_as_heatmap():
+    from rotorlab.report.figures import from_matplotlib
+
+    t, fr = np.linspace(0, 1, 11), np.linspace(0, 50, 6)
+    z = np.outer(np.arange(5), np.ones(10))
+    fig, ax = plt.subplots()
+    mesh = ax.pcolormesh(t, fr, z)
+    fig.colorbar(mesh, ax=ax, label="amplitude (dB)")
+    ax.set(xlabel="time (s)", ylabel="frequency (Hz)")
+    copy = from_matplotlib(fig)
+    assert copy is not None and copy.data[0].type == "heatmap"
+    np.testing.assert_allclose(np.asarray(copy.data[0].z, float), z)
+    np.testing.assert_allclose(np.asarray(copy.data[0].x, float), 0.5 * (t[1:] + t[:-1]))
+    assert copy.data[0].colorbar.title.text == "amplitude (dB)"
+    plt.close(fig)
+
+
+def test_reference_lines_and_filled_bands_copied():
+    """axhline (axes-fraction x) spans the x limits; fill_between becomes a filled outline."""
+    from rotorlab.report.figures import from_matplotlib
+
+    x = np.linspace(0.0, 2.0, 21)
+    fig, ax = plt.subplots()
+    ax.plot(x, x ** 2, label="depth")
+    ax.axhline(1.5, color="k", ls="--", label="_limit")
+    ax.fill_between(x, 0, x, alpha=0.2, label="stable")
+    ax.set(xlabel="speed (rpm)", ylabel="depth (mm)")
+    copy = from_matplotlib(fig)
+    assert copy is not None and len(copy.data) == 3
+    hline = copy.data[1]
+    np.testing.assert_allclose(np.asarray(hline.x, float), ax.get_xlim())
+    np.testing.assert_allclose(np.asarray(hline.y, float), [1.5, 1.5])
+    assert copy.data[2].fill == "toself" and copy.data[2].name == "stable"
+    plt.close(fig)

@@ -83,6 +83,8 @@ def legends_outside(fig) -> int:
         renderer = fig.canvas.get_renderer()
     except AttributeError:  # a backend without a renderer: leave the figure alone
         return 0
+    if fig.get_layout_engine() is not None:
+        fig.draw_without_rendering()  # constrained/tight layout: final axes positions
     for ax in fig.axes:
         leg = ax.get_legend()
         if leg is None or not leg.get_visible():
@@ -140,8 +142,10 @@ def unlabelled_axes(fig) -> list[str]:
             continue
         if not (ax.lines or ax.collections or ax.images or ax.patches):
             continue
-        x_ticks = any(t.get_visible() and t.get_text() for t in ax.get_xticklabels())
-        y_ticks = any(t.get_visible() and t.get_text() for t in ax.get_yticklabels())
+        x_ticks = ax.xaxis.get_visible() and any(t.get_visible() and t.get_text()
+                                                 for t in ax.get_xticklabels())
+        y_ticks = ax.yaxis.get_visible() and any(t.get_visible() and t.get_text()
+                                                 for t in ax.get_yticklabels())
         if x_ticks and not ax.get_xlabel():
             missing.append(f"axes {i}: x")
         if y_ticks and not ax.get_ylabel():
@@ -226,3 +230,168 @@ def heatmap_figure(x, y, z, *, xlabel: str, ylabel: str, zlabel: str, title: str
     fig = go.Figure(go.Heatmap(x=np.asarray(x, float), y=np.asarray(y, float), z=z,
                                colorscale=colorscale, colorbar={"title": {"text": zlabel}}))
     return _layout(fig, title, xlabel, ylabel, False, log_y)
+
+
+_DASH = {"-": "solid", "--": "dash", ":": "dot", "-.": "dashdot"}
+
+
+def _is_colorbar(ax) -> bool:
+    return ax.get_label() == "<colorbar>" or hasattr(ax, "_colorbar")
+
+
+def _axes_traces(ax, go):
+    """plotly traces of one matplotlib axes, or ``None`` when it holds something else."""
+    from matplotlib.collections import PathCollection, PolyCollection, QuadMesh
+    from matplotlib.colors import to_hex
+
+    if ax.patches or ax.artists or ax.tables:
+        return None
+    traces = []
+    for line in ax.lines:
+        if not line.get_visible():
+            continue
+        x, y = (np.asarray(v, dtype=float) for v in line.get_data())
+        transform = line.get_transform()
+        if transform != ax.transData:
+            scaled = {"x": ax.get_xscale(), "y": ax.get_yscale()}
+            if transform == ax.get_yaxis_transform() and scaled["x"] == "linear":
+                lo, hi = ax.get_xlim()  # axhline: x in axes fractions
+                x = lo + x * (hi - lo)
+            elif transform == ax.get_xaxis_transform() and scaled["y"] == "linear":
+                lo, hi = ax.get_ylim()  # axvline: y in axes fractions
+                y = lo + y * (hi - lo)
+            else:
+                return None
+        style, marker = line.get_linestyle(), line.get_marker()
+        has_marker = marker not in (None, "None", "", " ", "none")
+        mode = "+".join(m for m, on in (("lines", style in _DASH), ("markers", has_marker)) if on)
+        if not mode:
+            continue
+        label = str(line.get_label())
+        traces.append(go.Scatter(
+            x=x, y=y, mode=mode, name=label, showlegend=not label.startswith("_"),
+            line={"color": to_hex(line.get_color()), "dash": _DASH.get(style, "solid"),
+                  "width": max(1.0, float(line.get_linewidth()))},
+            marker={"color": to_hex(line.get_markerfacecolor(), keep_alpha=False)
+                    if has_marker and line.get_markerfacecolor() not in ("none", "None")
+                    else to_hex(line.get_color())}))
+    for coll in ax.collections:
+        if not coll.get_visible():
+            continue
+        if isinstance(coll, QuadMesh):
+            coords = coll.get_coordinates()
+            z = np.asarray(coll.get_array(), dtype=float).reshape(coords.shape[0] - 1,
+                                                                   coords.shape[1] - 1)
+            xc = 0.5 * (coords[0, 1:, 0] + coords[0, :-1, 0])
+            yc = 0.5 * (coords[1:, 0, 1] + coords[:-1, 0, 1])
+            traces.append(go.Heatmap(x=xc, y=yc, z=z, colorscale="Viridis",
+                                     zmin=coll.norm.vmin, zmax=coll.norm.vmax))
+        elif isinstance(coll, PolyCollection) and coll.get_transform() == ax.transData:
+            for path in coll.get_paths():  # fill_between: one closed outline per region
+                xy = path.vertices
+                face = coll.get_facecolor()
+                color = to_hex(face[0], keep_alpha=False) if len(face) else "#888888"
+                alpha = float(face[0][3]) if len(face) else 0.3
+                label = str(coll.get_label())
+                traces.append(go.Scatter(x=xy[:, 0], y=xy[:, 1], fill="toself", mode="lines",
+                                         line={"width": 0}, fillcolor=color, opacity=alpha,
+                                         name=label, showlegend=not label.startswith("_")))
+        elif isinstance(coll, PathCollection):
+            xy = np.asarray(coll.get_offsets(), dtype=float)
+            label = str(coll.get_label())
+            traces.append(go.Scatter(x=xy[:, 0], y=xy[:, 1], mode="markers", name=label,
+                                     showlegend=not label.startswith("_")))
+        else:
+            return None  # filled areas, line collections: keep the static figure
+    for img in ax.images:
+        x0, x1, y0, y1 = img.get_extent()
+        z = np.asarray(img.get_array(), dtype=float)
+        if z.ndim != 2:
+            return None
+        ny, nx = z.shape
+        xs = x0 + (np.arange(nx) + 0.5) * (x1 - x0) / nx
+        ys = y0 + (np.arange(ny) + 0.5) * (y1 - y0) / ny
+        if img.origin == "upper":
+            ys = ys[::-1]
+        traces.append(go.Heatmap(x=xs, y=ys, z=z, colorscale="Viridis"))
+    return traces
+
+
+def from_matplotlib(fig):
+    """An interactive plotly copy of a matplotlib figure of lines, markers and heat maps.
+
+    Converts each panel's lines (colour, dash, markers, legend labels), scatter markers,
+    ``pcolormesh``/``imshow`` images (as heat maps), data-coordinate texts, axis labels,
+    log scales, limits and titles. Returns ``None`` (keep the static figure) for anything
+    else: filled areas, bars, twin axes, lines in axes coordinates, panels spanning cells.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure (not changed).
+
+    Returns
+    -------
+    plotly.graph_objects.Figure or None
+    """
+    import plotly.graph_objects as go
+    from plotly.subplots import make_subplots
+
+    axes = [ax for ax in fig.axes if ax.get_visible() and not _is_colorbar(ax)]
+    if not axes:
+        return None
+    cells = {}
+    for ax in axes:
+        spec = ax.get_subplotspec() if hasattr(ax, "get_subplotspec") else None
+        spec = spec.get_topmost_subplotspec() if spec is not None else None  # colorbar grids
+        if spec is None or len(spec.rowspan) != 1 or len(spec.colspan) != 1:
+            return None
+        key = (spec.rowspan.start, spec.colspan.start)
+        if key in cells:
+            return None  # twin axes share a cell
+        cells[key] = (ax, spec.get_gridspec())
+    nrows, ncols = next(iter(cells.values()))[1].get_geometry()
+    if any(g.get_geometry() != (nrows, ncols) for _, g in cells.values()):
+        return None
+    per_axes = {k: _axes_traces(ax, go) for k, (ax, _) in cells.items()}
+    if any(t is None for t in per_axes.values()):
+        return None
+    titles = [""] * (nrows * ncols)
+    for (r, c), (ax, _) in cells.items():
+        titles[r * ncols + c] = ax.get_title()
+    out = make_subplots(rows=nrows, cols=ncols, subplot_titles=titles,
+                        horizontal_spacing=0.12 if ncols > 1 else 0.02,
+                        vertical_spacing=0.14 if nrows > 1 else 0.02)
+    colorbars = [a for a in fig.axes if _is_colorbar(a)]
+    zlabel = (colorbars[0].get_ylabel() or colorbars[0].get_xlabel()) if colorbars else ""
+    for (r, c), traces in per_axes.items():
+        ax = cells[(r, c)][0]
+        for tr in traces:
+            if isinstance(tr, go.Heatmap):
+                tr.colorbar = {"title": {"text": zlabel}, "len": 1.0 / nrows,
+                               "y": 1 - (r + 0.5) / nrows}
+            out.add_trace(tr, row=r + 1, col=c + 1)
+        for axis, getter, scale, lim in (("x", ax.get_xlabel, ax.get_xscale(), ax.get_xlim()),
+                                         ("y", ax.get_ylabel, ax.get_yscale(), ax.get_ylim())):
+            kw = {"title_text": getter(), "showline": True, "mirror": True, "linecolor": "#444",
+                  "row": r + 1, "col": c + 1}
+            if scale == "log":
+                kw["type"] = "log"
+                if min(lim) > 0:
+                    kw["range"] = list(np.log10(lim))
+            elif scale == "linear":
+                kw["range"] = list(lim)
+            (out.update_xaxes if axis == "x" else out.update_yaxes)(**kw)
+        for text in ax.texts:
+            if text.get_transform() != ax.transData or not text.get_visible():
+                continue
+            x, y = text.get_position()
+            out.add_annotation(x=x, y=y, text=text.get_text(), showarrow=False,
+                               row=r + 1, col=c + 1)
+    width, height = fig.get_size_inches() * 96
+    title = fig._suptitle.get_text() if fig._suptitle is not None else ""
+    out.update_layout(template="plotly_white", height=int(max(360, min(height, 900))),
+                      title={"text": title, "x": 0.0} if title else None,
+                      legend={"x": 1.02, "xanchor": "left", "y": 1.0, "yanchor": "top"},
+                      margin={"l": 70, "r": 20, "t": 60, "b": 60})
+    return out

@@ -55,7 +55,7 @@ a{color:#235}a.back{font-size:0.6em;font-weight:normal;color:var(--muted);float:
 table{border-collapse:collapse;margin:1em 0;font-size:0.92em}
 td,th{border:1px solid var(--rule);padding:3px 8px;text-align:left;vertical-align:top}
 th{background:var(--head)}td.num{text-align:right;font-variant-numeric:tabular-nums}
-table.validation{font-size:0.85em;width:100%}table.validation td.why{max-width:28em}
+table.validation{font-size:0.85em;width:100%}table.validation td.why{min-width:14em}
 figure{margin:1em 0}figcaption{font-size:0.9em;color:var(--muted)}
 figure img{max-width:100%;height:auto}
 .plotly-figure{width:100%;min-height:420px}
@@ -225,7 +225,8 @@ class Report:
         rows = [_row_dict(r) for r in rows]
         self._parts.append(_Table(rows, list(columns or rows[0]), fmt))
 
-    def figure(self, fig, caption: str = "", save_to: Path | None = None) -> None:
+    def figure(self, fig, caption: str = "", save_to: Path | None = None, *,
+               interactive: bool = False) -> None:
         """Embed a figure, then close it (matplotlib).
 
         Parameters
@@ -236,8 +237,12 @@ class Report:
         caption : str, optional
             Markdown caption.
         save_to : path, optional
-            Also write the PNG there (matplotlib), or the figure as plotly JSON with the
-            suffix ``.json`` (plotly; ``plotly.io.read_json`` loads it).
+            Also write the PNG there (matplotlib, also with ``interactive``), or the figure
+            as plotly JSON with the suffix ``.json`` (plotly; ``plotly.io.read_json``).
+        interactive : bool, optional
+            Embed a matplotlib figure as an interactive plotly copy
+            (:func:`rotorlab.report.figures.from_matplotlib`: lines, markers, heat maps);
+            a figure it cannot copy faithfully stays a PNG.
         """
         cap = f"<figcaption>{render_inline(caption)}</figcaption>" if caption else ""
         missing = _figs.unlabelled_axes(fig)
@@ -246,6 +251,14 @@ class Report:
             return
         import matplotlib.pyplot as plt
 
+        copy = _figs.from_matplotlib(fig) if interactive else None
+        if copy is not None:
+            if save_to is not None:
+                Path(save_to).parent.mkdir(parents=True, exist_ok=True)
+                fig.savefig(save_to, dpi=110, bbox_inches="tight")
+            plt.close(fig)
+            self._parts.append(_Figure(self._plotly_html(copy, None) + cap, "plotly", missing))
+            return
         _figs.legends_outside(fig)
         buf = io.BytesIO()
         fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
@@ -364,7 +377,8 @@ class Report:
                 elif isinstance(v, numbers.Real):
                     v = t.fmt.format(float(v))
                     cls.append("num")
-                if isinstance(v, str) and (v in ("PASS", "FAIL") or v in STATUSES):
+                if isinstance(v, str) and (v in ("PASS", "FAIL") or (c == "status"
+                                                                      and v in STATUSES)):
                     cls.append(v.lower())
                 if c == "why":
                     cls.append("why")
