@@ -103,22 +103,27 @@ def plain_python(spec: MillingSpec, speed_rpm: float, depth_m: float, duration_s
 def kernel_vs_python(duration_py: float, duration_nb: float) -> None:
     spec = MillingSpec()
     ms.simulate_milling(spec, 2125.0, 4e-3, duration_s=0.05)  # compile
-    t_nb = []
+    t_nb, p_nb = [], []
     for _ in range(5):
         run = ms.MillingRun(spec, 2125.0, duration_nb)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         run.advance(duration_nb, 2125.0, 4e-3)
         t_nb.append(time.perf_counter() - t0)
+        p_nb.append(time.process_time() - c0)
     c_nb = min(t_nb) / duration_nb
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     xp = plain_python(spec, 2125.0, 4e-3, duration_py)
     c_py = (time.perf_counter() - t0) / duration_py
+    p_py = (time.process_time() - c0) / duration_py
     ref = ms.simulate_milling(spec, 2125.0, 4e-3, duration_s=duration_py).data["x"].values
     n = min(len(xp), ref.size)
     diff = float(np.max(np.abs(np.asarray(xp[:n]) - ref[:n])))
-    print(f"compiled kernel: {c_nb * 1e3:.2f} ms per simulated second (best of 5, {duration_nb:g} s runs)")
-    print(f"plain list-based Python, same scheme: {c_py:.2f} s per simulated second ({duration_py:g} s run)")
-    print(f"  -> ratio {c_py / c_nb:.0f}x; max |x| difference {diff:.1e} m over {n} steps")
+    print(f"compiled kernel: {c_nb * 1e3:.2f} ms wall / {min(p_nb) / duration_nb * 1e3:.2f} ms CPU per simulated "
+          f"second (best of 5, {duration_nb:g} s runs)")
+    print(f"plain list-based Python, same scheme: {c_py:.2f} s wall / {p_py:.2f} s CPU per simulated second "
+          f"({duration_py:g} s run)")
+    print(f"  -> ratio {c_py / c_nb:.0f}x wall, {p_py / (min(p_nb) / duration_nb):.0f}x CPU; max |x| difference "
+          f"{diff:.1e} m over {n} steps")
 
 
 def dataset(quick: bool) -> None:
@@ -130,8 +135,13 @@ def dataset(quick: bool) -> None:
     c0, t0 = time.process_time(), time.perf_counter()
     ds = simulate_dataset(d, s, workers=2, images=True, floquet=False, size=32)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-    print(f"data set {ds.sizes['point']} points (2 s simulations, labels, features, STFT + locus 32x32 images, "
-          f"20 dB), 2 threads: {wall:.2f} s wall, {cpu:.2f} CPU-s")
+    print(f"data set {ds.sizes['point']} points (2 s simulations at 20 kHz, labels, features, STFT + locus 32x32 "
+          f"images, 20 dB), 2 threads: {wall:.2f} s wall, {cpu:.2f} CPU-s")
+    c0, t0 = time.process_time(), time.perf_counter()
+    d10 = simulate_dataset(d, s, workers=2, images=True, floquet=False, size=32, sim_fs_hz=10000.0)
+    agree = float(np.mean(d10["label"].values == ds["label"].values))
+    print(f"  the same at 10 kHz integration: {time.perf_counter() - t0:.2f} s wall, {time.process_time() - c0:.2f} "
+          f"CPU-s; signal classes equal to the 20 kHz ones for {100 * agree:.1f} % of the points")
     t0 = time.perf_counter()
     spec = MillingSpec()
     for sp, dp in zip(ds["speed_rpm"].values, ds["depth_m"].values, strict=True):
