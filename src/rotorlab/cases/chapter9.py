@@ -29,16 +29,21 @@ from pathlib import Path
 
 import numpy as np
 
-from rotorlab.cases.base import CaseOutput, ValidationRow
+from rotorlab.cases.base import CaseOutput, ValidationRow, thesis_value
 from rotorlab.report import Report
 
 __all__ = ["run"]
 
-#: Thesis reference claims (sections 9.3-9.7) -- for the "thesis" column only.
-THESIS_4MM = {2075.0: ("chatter", "about 200 um"), 2125.0: ("stable", "minimum amplitude"),
-              2200.0: ("stable", "about 1600 um"), 2225.0: ("chatter", "about 1800 um")}
-THESIS_HHT_2125 = "120-150 Hz"
-THESIS_CNN = {"stft": "80 % overall (Table 9.1)", "locus": "98.3 % (Table 9.2; abstract: up to 99.8 %)"}
+#: Thesis reference claims (sections 9.3-9.7), read from thesis_figures.toml -- "thesis" column only.
+_T = thesis_value("chapter9")
+THESIS_4MM = {float(n): (st, (f"about {_T['amplitude_4mm_um'][n]:.0f} um" if n in _T["amplitude_4mm_um"]
+                              else "minimum amplitude")) for n, st in _T["states_4mm"].items()}
+THESIS_HHT_BAND = tuple(_T["hht_band_2125_hz"])
+THESIS_HHT_2125 = f"{THESIS_HHT_BAND[0]:.0f}-{THESIS_HHT_BAND[1]:.0f} Hz"
+THESIS_CNN = {"stft": f"{_T['cnn_stft_accuracy_percent']:g} % overall (Table 9.1)",
+              "locus": f"{_T['cnn_locus_accuracy_percent']:g} % (Table 9.2; abstract: up to "
+                       f"{_T['cnn_best_accuracy_percent']:g} %)"}
+THESIS_TRAINING = f"{_T['cnn_training_minutes'][0]:g}-{_T['cnn_training_minutes'][1]:g} min (MATLAB, i7 laptop)"
 HHT_SPEEDS = (1950.0, 2075.0, 2125.0, 2200.0, 2225.0, 2300.0, 2400.0, 2500.0)
 LOCUS_SPEEDS = (2075.0, 2125.0, 2175.0, 2225.0)
 NAMES = {"stable": "stable", "period_doubling": "period doubling", "hopf": "Hopf"}
@@ -107,7 +112,8 @@ def _four_mm(rows, rep, out, summary):
     ok = bool(st and ch and max(st) > min(ch))
     rows.append(ValidationRow(
         "Section 9.4", "largest stable vs smallest chatter amplitude at 4 mm, 1950-2500 rpm (um)",
-        "stable 2200 rpm (~1600 um) far above chatter 2075 rpm (~200 um): amplitude is not the criterion",
+        f"stable 2200 rpm (~{_T['amplitude_4mm_um']['2200']:.0f} um) far above chatter 2075 rpm "
+        f"(~{_T['amplitude_4mm_um']['2075']:.0f} um): amplitude is not the criterion",
         f"stable max {max(st) if st else float('nan'):.0f} um vs chatter min {min(ch) if ch else float('nan'):.0f} um "
         f"({', '.join(f'{n:.0f}: {a:.0f}' for n, (_, a) in sorted(amp.items()))})",
         "qualitative: stable max > chatter min", "agrees" if ok else "differs",
@@ -246,7 +252,7 @@ def _indicators(rows, rep, out, summary, quick):
     rows.append(ValidationRow(
         "Figure 9.10", "HHT instantaneous frequency at 2125 rpm, 4 mm (stable), 5-95 % range of the dominant IMF",
         THESIS_HHT_2125, f"{lo:.0f}-{hi:.0f} Hz", "overlap with the thesis band",
-        "agrees" if lo < 150 and hi > 120 else "differs",
+        "agrees" if lo < THESIS_HHT_BAND[1] and hi > THESIS_HHT_BAND[0] else "differs",
         "Dominant IMF of x sampled at 2 kHz after 0.6 s (PyEMD EMD + Hilbert). Other speeds: "
         + ", ".join(f"{n:.0f}: {a:.0f}-{b:.0f}" for n, (a, b) in ranges.items())))
     summary["hht_range_hz"] = {f"{n:.0f}": list(v) for n, v in ranges.items()}
@@ -365,7 +371,7 @@ def _cnn(rows, rep, out, summary, quick):
     goal = all(x[best]["binary_accuracy"] >= 0.98 for x in (sb, ii))
     rows.append(ValidationRow(
         "Section 9.7 (goal of issue 10)", "stable vs chatter at 20 dB, speed-blocked folds / depth-blocked / independent "
-        "jittered set (95 % Wilson CI)", "99.8 % (abstract), 98.3 % (Table 9.2), split not stated",
+        "jittered set (95 % Wilson CI)", THESIS_CNN["locus"] + ", split not stated",
         "; ".join(f"{n}: {_ci(sb[n])} / {_ci(db[n])} / {_ci(ii[n])}" for n in names if n in sb),
         ">= 98 % on speed-blocked folds and the independent set", "agrees" if goal else "differs",
         f"Best non-deep classifier: {best}. Errors are points at the stability boundary (| |mu| - 1 | < 0.02 or a "
@@ -374,7 +380,7 @@ def _cnn(rows, rep, out, summary, quick):
     if "boosting" in sb:
         rows.append(ValidationRow(
             "Tables 9.1 / 9.2", "chatter type (3 signal classes) accuracy, features + gradient boosting: speed-blocked / "
-            "depth-blocked / independent", "98.3 % (locus CNN)",
+            "depth-blocked / independent", THESIS_CNN["locus"],
             f"{_ci(sb['boosting'], '3')} / {_ci(db['boosting'], '3')} / {_ci(ii['boosting'], '3')}; period-two recall "
             f"{_num(sb['boosting']['recall']['period_two']['value'])} (n={sb['boosting']['recall']['period_two']['n']}) "
             "speed-blocked", "measured", "qualitative",
@@ -404,7 +410,7 @@ def _cnn(rows, rep, out, summary, quick):
             + "the detection needs no deep network once the once-per-revolution section and the synchronous "
               "residual are measured (the CNN learns the same from the locus image)."))
     rows.append(ValidationRow(
-        "Section 9.7", "training time per fit (CPU s, max over folds)", "30-35 min (MATLAB, i7 laptop)",
+        "Section 9.7", "training time per fit (CPU s, max over folds)", THESIS_TRAINING,
         ", ".join(f"{n}: {v['max']:.2f}" for n, v in s["fit_cpu_s"].items()), "<= 60 s",
         "agrees" if all(v["max"] <= 60 for v in s["fit_cpu_s"].values()) else "differs", "time.process_time of fit()."))
     fig, axes = plt.subplots(1, sum(1 for n in sb if "confusion" in sb[n]), figsize=(12, 3.4))
