@@ -37,6 +37,7 @@ DATA = Path(str(files("rotorlab.data")))
 #: Bundled config of each config-file command.
 BUNDLED = {
     "modal": "chapter3_rotor.toml",
+    "unbalance": "chapter3_rotor.toml",
     "runup": "chapter3_runup.toml",
     "lobes": "lobes_milling_ch9.toml",
     "rub": "rub_chapter4.toml",
@@ -50,6 +51,7 @@ BUNDLED = {
 #: A numeric entry of each command's config, for the inf / nan cases.
 NUMBER = {
     "modal": "rotor.material.E",
+    "unbalance": "rotor.material.E",
     "runup": "bearing.contact_stiffness",
     "lobes": "lobes.process.kt",
     "rub": "rub.friction",
@@ -177,6 +179,12 @@ def _specific() -> list:
 
     # modal
     add("no-rotor-table", Case("modal", "[rotor]", text="[modal]\nn_modes = 4\n"))
+    # unbalance (issue 12)
+    add("operating-range-outside-speeds", _mut("unbalance", "operating_range_hz",
+                                               ("set", "unbalance", {"speed_max_hz": 50.0,
+                                                                     "operating_range_hz": [40.0, 90.0]})))
+    add("misspelt-unbalance-table", _mut("unbalance", "rename [unbalnce] to [unbalance]",
+                                         ("set", "unbalnce", {"n_speeds": 50})))
     add("misspelt-top-table", _mut("modal", "rename [rotr] to [rotor]", ("ren", "rotor", "rotr")))
     add("misspelt-sub-table", _mut("modal", "'material'", ("ren", "rotor.material", "materail")))
     add("unknown-disk-key", _mut("modal", "'mass'", ("ren", "rotor.disks[0].mass", "mas")))
