@@ -197,6 +197,10 @@ class ChatterModel:
         speeds, depths = ds["speed_rpm"].values, ds["depth_m"].values
         X = np.asarray(ds["features"].values, float)
         y = np.asarray(ds["label"].values, int)
+        if y.size < 20:
+            raise ParameterError(message("The training set", "at least 20 simulated points (the boosting's "
+                                         "leaves hold 5 or more)", y.size, "give more depths or speeds (the thesis "
+                                         "grid is 12 x 20)."))
         if np.unique(y > 0).size < 2:
             raise ParameterError(message("The training grid", "stable and chattering points",
                                          f"only {'chatter' if y[0] else 'stable'} points",
