@@ -69,6 +69,7 @@ def test_bundled_config_is_valid():
         2150 / 60)
 
 
+@pytest.mark.slow
 def test_run_writes_consistent_outputs(app, tmp_path):
     cfg = tmp_path / "small.toml"
     cfg.write_text(SMALL)

@@ -186,12 +186,14 @@ def run_ballscrew_study(st: BallScrewStudySpec, quick: bool = False) -> BallScre
     # -- servo view: signed margins, delay margins, Ms/Mt, noise-to-torque, slow poles -------
     from rotorlab.machining.ballscrew import servo
 
-    tuned = servo.tune_ppi(s, c, st.target_ms)
+    tuned = servo.tune_ppi(s, c, st.target_ms,
+                           kp2_grid=np.geomspace(3e3, 3e5, 5) if quick else None)
     ppi_t = AxisDesign("P-PI tuned", lti.as_ss(pid.cascade_ppi_ss(
         tuned["kp1_outer_per_s"], tuned["kp2_N_s_per_m"], tuned["ki_N_per_m"])), tuned)
     sv_axes = [ppi, ppi_t, lo, hi, hyb, hybrid(ppi_t, lo, "hybrid (tuned P-PI)")]
-    gm = [c.mass_grid[0], c.mass_grid[len(c.mass_grid) // 2], c.mass_grid[-1]]
-    gp = np.linspace(c.position_grid[0], c.position_grid[-1], 5 if quick else 10)
+    gm = ([c.mass_grid[0], c.mass_grid[-1]] if quick else
+          [c.mass_grid[0], c.mass_grid[len(c.mass_grid) // 2], c.mass_grid[-1]])
+    gp = np.linspace(c.position_grid[0], c.position_grid[-1], 4 if quick else 10)
     sv = {"nominal": {}, "over_range": {}, "ppi_tuning": tuned}
     for a in sv_axes:
         r = servo.servo_margins(nominal, a)
