@@ -63,3 +63,25 @@ def test_cli_bad_operating_range_exits_2_and_writes_nothing(tmp_path):
     assert r.exit_code == 2
     assert r.output.count("error:") == 1 and "operating_range_hz" in r.output
     assert "Traceback" not in r.output and not out.exists()
+
+
+def test_cli_reads_a_ross_rotor(tmp_path):
+    # Reference: the API on the same ROSS file (read_ross) with the same unbalance.
+    from pathlib import Path
+
+    from rotorlab.rotor.model import Unbalance
+    from rotorlab.rotor.ross_io import read_ross
+
+    fixture = Path(__file__).parent / "data" / "ross_rotor.toml"
+    cfg = tmp_path / "u.toml"
+    cfg.write_text(f'[ross]\nfile = "{fixture.as_posix()}"\n\n[unbalance]\nspeed_max_hz = 60.0\n'
+                   'n_speeds = 121\nunbalances = [{ station = "Disk_0", me = 1e-3, phase = 0.3 }]\n')
+    out = tmp_path / "out"
+    r = CliRunner().invoke(app, ["unbalance", str(cfg), "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    api = unbalance_response(build_fe_model(read_ross(fixture)), np.linspace(0, 60, 121),
+                             [Unbalance("Disk_0", 1e-3, 0.3)])
+    s = json.loads((out / "summary.json").read_text())
+    assert s["unbalance"]["peaks"] == json.loads(json.dumps(api.summary()["peaks"]))
+    # the split first mode (kxx != kyy): ROSS's damped frequencies 14.6 / 15.3 Hz
+    assert 14.0 < s["unbalance"]["peaks"][0]["speed_hz"] < 16.0

@@ -741,6 +741,9 @@ class RunupResult(Result):
                "steps_rejected": int(self.data.attrs.get("steps_rejected", 0)),
                "rhs_evaluations": int(self.data.attrs.get("rhs_evaluations", 0)),
                "wall_time_s": float(self.data.attrs.get("wall_time_s", np.nan))}
+        info = self.data.attrs.get("info", {})
+        if isinstance(info, dict) and "integrator" in info:
+            out["integrator"] = info["integrator"]
         if "control_force" in self.data:
             out["peak_control_force_N"] = float(np.abs(self.data.control_force).max())
         return jsonable(out)
