@@ -25,14 +25,17 @@ from rotorlab.core.progress import stage
 from rotorlab.report import Report
 
 _log = logging.getLogger("rotorlab.cases.diagnosis")
+#: Appendix A: a line counts when it stands this far above the local floor (dB).
+LINE_SNR_DB = 20.0
 
 
-def _roc(scores_h, scores_c):
-    thr = np.unique(np.concatenate([scores_h, scores_c, [np.inf, -np.inf]]))[::-1]
-    fpr = np.array([(scores_h > t).mean() for t in thr])
-    tpr = np.array([(scores_c > t).mean() for t in thr])
-    auc = float(np.trapezoid(tpr, fpr))
-    return fpr, tpr, auc
+def _db(v: float) -> float:
+    """10 log10 of a power ratio; NaN for a non-positive (noise-only) excess."""
+    return 10 * math.log10(v) if v > 0 else float("nan")
+
+
+def _db_text(v: float) -> str:
+    return f"{v:.1f}" if math.isfinite(v) else "below noise"
 
 
 def _regions_part(rows, report):
@@ -91,6 +94,7 @@ def _figures_part(rows, report, outdir: Path, quick: bool):
 
     from rotorlab.diagnosis.crack import prepare_signal, region_features
     from rotorlab.diagnosis.crack_dataset import RunupCase, simulate_case
+    from rotorlab.diagnosis.line_ratio import LINE_FEATURES, line_ratio_features
 
     runs = {}
     for key, kw in {"open40": dict(depth_ratio=0.4, controlled=False),
@@ -103,8 +107,12 @@ def _figures_part(rows, report, outdir: Path, quick: bool):
         x = prepare_signal(res.signal("disk1", "v"), res.sample_rate_hz, snr_db=30.0,
                            lowpass_hz=150.0, rng=1)
         f = region_features(res.data.time_s.values, res.data.spin_speed_hz.values, x, reg)
+        f.update(line_ratio_features(res.data.time_s.values, res.data.spin_speed_hz.values, x,
+                                     reg))
         runs[key] = (res, reg, x, f)
-    out = {k: v[3] for k, v in runs.items()}
+    out = {k: {n: v for n, v in r[3].items() if not n.startswith(("R_", "sigma_"))}
+           | {f"{n}_re1x_db": _db(r[3][f"R_{n}"]) for n in LINE_FEATURES}
+           for k, r in runs.items()}
     o, c = runs["open40"][0], runs["neg40"][0]
     pk = [float(np.max(np.abs(r.signal("disk1", d)))) for r in (o, c) for d in ("u", "v")]
     rows.append(ValidationRow(
@@ -138,14 +146,22 @@ def _figures_part(rows, report, outdir: Path, quick: bool):
         "third inclined line appears, faint", f"{s30['order3_over_1x_db']:.1f} vs "
         f"{s0['order3_over_1x_db']:.1f}", "> healthy + 3 dB",
         "agrees" if s30["order3_over_1x_db"] > s0["order3_over_1x_db"] + 3 else "differs", ""))
-    s5 = runs["sw5"][3]
+    s5, h0 = out["sw5"], out["sw0"]
+    # a line above the noise where the healthy run has none (NaN: no excess over the noise
+    # floor) counts as visible
+    gain = {n: s5[f"{n}_re1x_db"] - (h0[f"{n}_re1x_db"] if math.isfinite(h0[f"{n}_re1x_db"])
+                                     else -math.inf)
+            for n in LINE_FEATURES if math.isfinite(s5[f"{n}_re1x_db"])}
+    best = max(gain, key=gain.get) if gain else None
     rows.append(ValidationRow(
-        "Figure 3.15", "5 % crack vs healthy, switching, one run (crit1; crit2, dB re 1X)",
-        "5 % crack visible", f"{s5['crit1_over_1x_db']:.1f} vs {s0['crit1_over_1x_db']:.1f}; "
-        f"{s5['crit2_over_1x_db']:.1f} vs {s0['crit2_over_1x_db']:.1f}", "see detection rate",
-        "qualitative", "Our 5 % crack (a/D = 0.05, Papadopoulos-Dimarogonas compliance smeared "
-        "over the 146 mm k7 segment) loses only 0.27 % stiffness; its lines lie within the "
-        "healthy spread (see the detection-rate rows)."))
+        "Figure 3.15", "5 % crack (a/D 0.05) vs healthy, switching, one run at SNR 30 dB: "
+        "kX/1X power near the crossings (dB re 1X)", "5 % crack visible",
+        "; ".join(f"{n} {_db_text(s5[f'{n}_re1x_db'])} vs {_db_text(h0[f'{n}_re1x_db'])}"
+                  for n in LINE_FEATURES), "> healthy + 3 dB on one line",
+        "agrees" if best and gain[best] > 3 else "differs",
+        "Our a/D = 0.05 (Papadopoulos-Dimarogonas compliance smeared over the 146 mm k7 "
+        "segment) loses 0.27 % stiffness; the detection statistics below give its rate over "
+        "fresh rotors and SNRs ('below noise' = no excess over the noise floor)."))
     # figures: responses and region-II spectrograms
     fig, axes = plt.subplots(2, 1, figsize=(9, 5), sharex=True)
     for key, lab in (("open40", "open loop"), ("neg40", "closed loop")):
@@ -209,181 +225,120 @@ def _figures_part(rows, report, outdir: Path, quick: bool):
     return out
 
 
-def _detection_part(rows, report, outdir: Path, quick: bool, n_cal: int, n_test: int):
+def _detection_part(rows, report, outdir: Path, quick: bool, cache_dir: Path):
     import matplotlib.pyplot as plt
 
-    from rotorlab.diagnosis.crack import CrackDetector
-    from rotorlab.diagnosis.crack_dataset import make_runup_dataset
+    from rotorlab.diagnosis.crack_study import DEPTHS, rate_text, run_study
 
-    depths = (0.05, 0.075, 0.1, 0.2, 0.3, 0.4)
-    snr = (20.0, 40.0)
-    # (switching, ball bearing, SNR range, calibration runs, test runs per class); the goal's
-    # configuration gets more runs (a 5 % false-alarm threshold from n healthy runs scatters
-    # by about sqrt(0.05 / n) between calibrations: 2 % with 120)
-    configs = [(True, True, snr, 4 * n_cal, 2 * n_test), (False, True, snr, n_cal, n_test),
-               (True, False, snr, n_cal, n_test), (False, False, snr, n_cal, n_test),
-               (True, True, (50.0, 60.0), n_cal, n_test)]
-    if quick:
-        configs = configs[:1]
-    table, out, rocs = [], {}, {}
-    sens = None
-    for sw, bb, snr_rng, nc, nt in configs:
-        tag = (f"{'switching' if sw else 'negative feedback'}, {'ball' if bb else 'linear'} "
-               f"bearing, SNR {snr_rng[0]:g}-{snr_rng[1]:g} dB")
-        main = sw and bb and snr_rng == snr
-        with stage(f"diagnosis: {tag}: {nc} calibration + {nt * (1 + len(depths))} test "
-                   "run-ups", _log):
-            Xc, _ = make_runup_dataset(nc, (), sw, bb, 11, workers=2, snr_range_db=snr_rng)
-            Xt, yt = make_runup_dataset(nt, depths, sw, bb, 22, workers=2, snr_range_db=snr_rng)
-        det = CrackDetector(false_alarm_rate=0.05).fit(Xc)
-        det1 = CrackDetector(false_alarm_rate=0.01).fit(Xc)  # a stricter operating point
-        if main and not quick:
-            # The other reading of "a 5 % crack" (the thesis's model, eq 3.28, is parameterised
-            # by dk_zeta / k and gives no depth law), on fresh runs; their healthy runs join the
-            # false-alarm count of this configuration.
-            Xs, ys = make_runup_dataset(nt, (0.05,), True, True, 33, workers=2,
-                                        snr_range_db=snr, crack_law="stiffness_ratio")
-            ps = det.predict(Xs)
-            sens = {"detection_rate_5pct": float(ps[ys > 0].mean()), "n_per_class": nt,
-                    "detection_rate_1pct": float(det1.predict(Xs)[ys > 0].mean()),
-                    "auc": _roc(det.score(Xt)[yt == 0], det.score(Xs)[ys > 0])[2]}
-            Xt, yt = np.vstack([Xt, Xs[ys == 0]]), np.concatenate([yt, ys[ys == 0]])
-        pred = det.predict(Xt)
-        fa = float(pred[yt == 0].mean())
-        n_h, k_h = int((yt == 0).sum()), int(pred[yt == 0].sum())
-        rates = {f"{d:.3f}": float(pred[np.isclose(yt, d)].mean()) for d in depths}
-        pred1 = det1.predict(Xt)
-        k1 = int(pred1[yt == 0].sum())
-        rates1 = {f"{d:.3f}": float(pred1[np.isclose(yt, d)].mean()) for d in depths}
-        s = det.score(Xt)
-        rocs[tag] = {d: _roc(s[yt == 0], s[np.isclose(yt, d)]) for d in depths}
-        lod = next((d for d in depths if rates[f"{d:.3f}"] >= 0.95), None)
-        h_scores = np.sort(s[yt == 0])
-        thr5 = h_scores[min(math.ceil(0.95 * (n_h + 1)), n_h) - 1]
-        at5 = {f"{d:.3f}": float((s[np.isclose(yt, d)] > thr5).mean()) for d in depths}
-        out[tag] = {"false_alarm_rate": fa, "false_alarms": [k_h, n_h],
-                    "false_alarm_ci95": _clopper_pearson(k_h, n_h), "detection_rate": rates,
-                    "strict_1pct": {"false_alarms": [k1, n_h], "detection_rate": rates1},
-                    "detection_at_test_roc_5pct": at5, "n_calibration": nc,
-                    "n_test_per_class": nt, "limit_of_detection_a_over_d": lod,
-                    "auc": {f"{d:.3f}": rocs[tag][d][2] for d in depths}}
-        table.append({"configuration": tag, "runs (cal / test per class)": f"{nc} / {nt}",
-                      "false alarms": _fa_text(k_h, n_h),
-                      **{f"{100 * d:g} %": f"{rates[f'{d:.3f}']:.0%}" for d in depths},
-                      "AUC 5 %": f"{rocs[tag][0.05][2]:.2f}"})
-        if main:
-            r5 = rates["0.050"]
-            rows.append(ValidationRow(
-                "Section 3.7 / issue goal (depth a/D)", "detection rate of a crack of depth "
-                "a/D = 0.05 (Papadopoulos-Dimarogonas law), switching control, ball bearing, SNR "
-                f"20-40 dB; false alarms on {n_h} healthy test runs ({nt} test runs per crack "
-                f"depth; detector calibrated on {nc} other healthy runs)", "5 % crack 'becomes "
-                "visible' (goal: >= 95 % at <= 5 % false alarms)", f"{r5:.0%} at "
-                f"{_fa_text(k_h, n_h)} false alarms; {at5['0.050']:.0%} at the test ROC's 5 % "
-                f"point (AUC {rocs[tag][0.05][2]:.2f}); detector set for 1 %: "
-                f"{rates1['0.050']:.0%} at {_fa_text(k1, n_h)}; a/D 0.075: {rates['0.075']:.0%}; "
-                f"0.1: {rates['0.100']:.0%}", ">= 95 % at <= 5 %",
-                "agrees" if (r5 >= 0.95 and fa <= 0.05)
-                or (rates1["0.050"] >= 0.95 and k1 / n_h <= 0.05) else "differs",
-                "Healthy rotors vary (supports +-20 %, clearance 10-30 um, SNR 20-40 dB of the "
-                "whole record, unbalance phase). a/D = 0.05 removes 0.27 % of the k7 stiffness "
-                "across the front (the FE rotor with the same crack in the element next to "
-                "bearing 2 shifts f1 by only 0.008 %); its 2X/3X kicks of the modes stand 0-5 dB "
-                "above the region-II noise floor at 20-30 dB SNR, so the noisier runs are missed. "
-                "Our limit of detection (>= 95 %) is given in the next row."))
-            rows.append(ValidationRow(
-                "Section 3.7 (limit of detection)", "smallest depth a/D of the list detected in "
-                ">= 95 % of runs, same detector and configuration", "not given (5 % visible)",
-                f"a/D = {lod:g}" if lod else "none of the list",
-                "-", "qualitative", "Depths tried: " + ", ".join(f"{d:g}" for d in depths) +
-                f"; the a/D = 0.075 crack is a {_loss_pct(0.075):.2f} % stiffness loss."))
-    if sens is not None:
-        v = out[next(k for k in out if k.startswith("switching, ball") and "SNR 20" in k)]
-        k_h, n_h = v["false_alarms"]
-        k1 = v["strict_1pct"]["false_alarms"][0]
-        r_s, r_s1 = sens["detection_rate_5pct"], sens["detection_rate_1pct"]
-        sens["false_alarm_rate"] = v["false_alarm_rate"]
-        ok = (r_s >= 0.95 and v["false_alarm_rate"] <= 0.05) or (r_s1 >= 0.95 and k1 / n_h <= 0.05)
-        rows.append(ValidationRow(
-            "Section 3.7 / issue goal (stiffness ratio)", "detection rate of a '5 % crack' read "
-            "as the thesis model's parameter dk_zeta/k = 0.05 (eq 3.28), switching, ball "
-            f"bearing, SNR 20-40 dB ({sens['n_per_class']} fresh cracked runs); false alarms "
-            f"on the {n_h} healthy test runs", "5 % crack visible (goal: >= 95 % at <= 5 % "
-            "false alarms)", f"{r_s:.0%} at {_fa_text(k_h, n_h)} false alarms; detector set for "
-            f"1 %: {r_s1:.0%} at {_fa_text(k1, n_h)} (AUC {sens['auc']:.2f})",
-            ">= 95 % at <= 5 %", "agrees" if ok else "differs",
-            "The thesis's crack model (eq 3.28) takes the stiffness changes dk_zeta, dk_eta "
-            f"directly and gives no depth law; read that way (a/D = {_depth_for_loss(0.05):.2f} "
-            "by Papadopoulos-Dimarogonas on k7) the thesis's claim holds. The library's default "
-            "crack depth is a/D (previous rows)."))
-    hi = [v for k, v in out.items() if "SNR 50" in k]
-    if hi:
-        v = hi[0]
-        rows.append(ValidationRow(
-            "Section 3.7 (sensitivity)", "detection rate of a 5 % crack (a/D), switching, ball "
-            "bearing, with a quieter sensor (SNR 50-60 dB)", "5 % crack visible",
-            f"{v['detection_rate']['0.050']:.0%} at {v['false_alarm_rate']:.0%} false alarms "
-            f"(AUC {v['auc']['0.050']:.2f})", ">= 95 % at <= 5 %",
-            "agrees" if v["detection_rate"]["0.050"] >= 0.95 and v["false_alarm_rate"] <= 0.05
-            else "differs", "With less noise the 2X/3X kicks of a/D = 0.05 stand clear of the "
-            "floor: the goal's limit at 20-40 dB is the sensor noise, not the ball bearing."))
-    sw_rows = {k: v for k, v in out.items() if "SNR 20" in k}
-    if len(sw_rows) == 4:
-        d = {k: v["detection_rate"]["0.050"] for k, v in sw_rows.items()}
-        rows.append(ValidationRow(
-            "Sections 3.6-3.7", "detection rate of a/D = 0.05 with switching vs negative "
-            "feedback (ball; linear bearing)", "switching makes the small crack visible",
-            "ball " + " vs ".join(f"{d[k]:.0%}" for k in sw_rows if "ball" in k) + "; linear "
-            + " vs ".join(f"{d[k]:.0%}" for k in sw_rows if "linear" in k),
-            "switching higher", "agrees" if all(
-                d[f"switching, {b} bearing, SNR 20-40 dB"] >=
-                d[f"negative feedback, {b} bearing, SNR 20-40 dB"] for b in ("ball", "linear"))
-            else "differs", "The reversed loop lowers the damping of the disk-1 mode, so the "
-            "crack's 2X/3X kicks ring longer; the actuator at disk 1 cannot reach the disk-2 mode "
-            "of the tuned DMSDM (k4 at its lower bound)."))
-    report.section("Detection rate against crack depth", "Rows: configuration; columns: "
-                   "false-alarm rate on independent healthy run-ups and detection rate per "
-                   "crack depth a/D; detector (crossing features, one-class) calibrated for 5 % "
-                   "false alarms.")
-    report.table(table)
-    fig, axes = plt.subplots(1, len(rocs), figsize=(4 * len(rocs), 3.6), squeeze=False)
-    for ax, (tag, rr) in zip(axes[0], rocs.items(), strict=True):
-        for d, (fpr, tpr, auc) in rr.items():
-            ax.plot(fpr, tpr, label=f"{100 * d:g} % (AUC {auc:.2f})")
-        ax.plot([0, 1], [0, 1], "k:", lw=0.6)
-        ax.set_title(tag, fontsize=8)
-        ax.set_xlabel("false-alarm rate")
-        ax.set_ylabel("detection rate")
-        ax.legend(fontsize=6)
-    report.figure(fig, "ROC of the crack score per crack depth and configuration.",
-                  save_to=outdir / "roc.png")
-    plt.close(fig)
-    fig, ax = plt.subplots(figsize=(6, 3.6))
-    for tag, v in out.items():
-        ax.plot([100 * d for d in depths], [v["detection_rate"][f"{d:.3f}"] for d in depths],
-                "o-", label=f"{tag} (FA {v['false_alarm_rate']:.0%})")
-    ax.set_xlabel("crack depth a/D (%)")
-    ax.set_ylabel("detection rate")
+    st = run_study(cache_dir, quick=quick, workers=2)
+    det = st["detector"]
+    n = st["sizes"]
+    fa, lod, dr = st["false_alarms"], st["limit_of_detection"], st["detection"]
+    levels = list(fa)
+    worst = max(fa.values(), key=lambda v: v["rate"])
+    report.section("Detection statistics", (
+        f"Detector: crossing line ratios (kX power over 1X near the crossings, noise "
+        f"subtracted), z against the healthy population of {n['calibration']} noise-free "
+        f"healthy rotors with the record's own noise deviation; threshold the conformal "
+        f"{100 * det.false_alarm_rate:g} % rank of {det.n_calibration_} noisy calibration "
+        f"records (whole-run-up SNR 20-60 dB). False alarms on {n['test']} FRESH healthy rotors "
+        "(other seeds, other noise) at each SNR; detection on "
+        f"{n['cracked']} fresh rotors per crack depth at each SNR; 95 % Clopper-Pearson "
+        f"intervals. Simulated run-ups cached in {cache_dir} (reused when present)."))
+    report.table([{"whole-run-up SNR (dB)": k, "false alarms": rate_text(v),
+                   **{f"a/D {d:g}": f"{100 * dr[f'{d:g}'][k]['rate']:.0f} %" for d in DEPTHS},
+                   "limit of detection (a/D, >= 95 %)": f"{lod[k]:g}" if lod[k] else "> 0.1"}
+                  for k, v in fa.items()]
+                 + [{"whole-run-up SNR (dB)": "no noise",
+                     "false alarms": rate_text(st["false_alarm_noise_free"])},
+                    {"whole-run-up SNR (dB)": "random 20-60",
+                     "false alarms": rate_text(st["false_alarm_random_snr"])}])
+    snr = [float(k) for k in levels]
+    fig, axes = plt.subplots(1, 3, figsize=(14, 3.8))
+    ax = axes[0]
+    for d in DEPTHS:
+        ax.plot(snr, [dr[f"{d:g}"][k]["rate"] for k in levels], "o-", label=f"a/D {d:g}")
     ax.axhline(0.95, color="k", ls=":", lw=0.6)
+    ax.set_xlabel("whole-run-up SNR (dB)")
+    ax.set_ylabel("detection rate")
     ax.legend(fontsize=6)
-    report.figure(fig, "Detection rate against crack depth.", save_to=outdir / "detection.png")
+    ax = axes[1]
+    ax.plot(snr, [lod[k] if lod[k] else np.nan for k in levels], "o-")
+    ax.set_xlabel("whole-run-up SNR (dB)")
+    ax.set_ylabel("limit of detection a/D (>= 95 %)")
+    ax.set_ylim(0, max(DEPTHS) * 1.1)
+    ax = axes[2]
+    sc = np.asarray(st["test_scores"]["levels"])
+    ss = np.asarray(st["test_scores"]["snr_set"])
+    from rotorlab.diagnosis.crack_cache import REGION_II_OFFSET_DB
+
+    fin = np.isfinite(ss)
+    ax.plot(ss[fin] + REGION_II_OFFSET_DB, sc[fin], ".", ms=3, alpha=0.5, label="fresh healthy")
+    ax.axhline(det.threshold_, color="r", lw=0.8, label="threshold")
+    ax.set_xlabel("whole-run-up SNR (dB)")
+    ax.set_ylabel("score (largest z)")
+    ax.legend(fontsize=6)
+    fig.tight_layout()
+    report.figure(fig, "Left: detection rate against SNR per crack depth a/D (fresh rotors). "
+                  "Middle: limit of detection (smallest a/D of the list detected in >= 95 %) "
+                  "against SNR. Right: scores of fresh healthy rotors against SNR with the "
+                  "threshold: the healthy distribution does not move with the sensor's SNR.",
+                  save_to=outdir / "detection_vs_snr.png")
     plt.close(fig)
-    return out if sens is None else {**out, "stiffness_ratio_reading": sens}
+    goal_lv = [k for k in levels if float(k) <= 40]
+    r5 = {k: dr["0.05"][k] for k in goal_lv}
+    r75 = {k: dr["0.075"][k] for k in levels}
+    ok5 = all(v["rate"] >= 0.95 for v in r5.values()) and worst["rate"] <= 0.05
+    rows.append(ValidationRow(
+        "Section 3.7 / issue goal (depth a/D)", "detection rate of a crack of depth a/D = 0.05 "
+        "(Papadopoulos-Dimarogonas law), switching control, ball bearing, at whole-run-up SNR "
+        f"{', '.join(goal_lv)} dB ({n['cracked']} fresh rotors each); false alarms on "
+        f"{n['test']} fresh healthy rotors, worst SNR level", "5 % crack 'becomes visible' "
+        "(goal: >= 95 % at <= 5 % false alarms)", "; ".join(
+            f"{k} dB: {100 * v['rate']:.0f} %" for k, v in r5.items()) + f"; false alarms "
+        f"(worst level) {rate_text(worst)}", ">= 95 % at <= 5 %",
+        "agrees" if ok5 else "differs",
+        "Healthy rotors vary (supports +-20 %, clearance 10-30 um, unbalance phase); features "
+        "are kX/1X power ratios near the crossings with the noise subtracted, so the healthy "
+        "score does not drift with the SNR (see the detection-statistics figure)."))
+    ok75 = all(v["rate"] >= 0.95 for v in r75.values())
+    rows.append(ValidationRow(
+        "Section 3.7 (limit of detection)", "smallest depth a/D of "
+        f"{', '.join(f'{d:g}' for d in DEPTHS)} detected in >= 95 % of fresh rotors, per "
+        "whole-run-up SNR (dB)", "not given (5 % visible)", "; ".join(
+            f"{k} dB: {lod[k] if lod[k] else '> 0.1'}" for k in levels) +
+        f" (a/D 0.075: detected in at least {min(v['rate'] for v in r75.values()):.0%} of the "
+        "fresh rotors at every level)", "a/D 0.075 >= 95 % at every level",
+        "agrees" if ok75 else "differs",
+        f"The a/D = 0.075 crack is a {_loss_pct(0.075):.2f} % stiffness loss of k7, a/D = 0.05 "
+        f"{_loss_pct(0.05):.2f} %. Issue goal: a/D >= 0.075 detected in >= 95 %."))
+    from rotorlab.diagnosis.crack_study import COMPARE_DEPTHS, run_switching_comparison
 
-
-def _clopper_pearson(k: int, n: int, level: float = 0.95) -> list[float]:
-    """Exact (Clopper-Pearson) confidence interval of a rate observed as ``k`` of ``n``."""
-    from scipy.stats import beta
-
-    a = (1 - level) / 2
-    lo = 0.0 if k == 0 else float(beta.ppf(a, k, n - k + 1))
-    hi = 1.0 if k == n else float(beta.ppf(1 - a, k + 1, n - k))
-    return [lo, hi]
-
-
-def _fa_text(k: int, n: int) -> str:
-    lo, hi = _clopper_pearson(k, n)
-    return f"{k / n:.0%} ({k}/{n}; 95 % CI {100 * lo:.0f}-{100 * hi:.0f} %)"
+    with stage("diagnosis: negative feedback instead of switching", _log):
+        neg = run_switching_comparison(cache_dir, quick=quick, workers=2)
+    pairs = [(d, k, dr[f"{d:g}"][k]["rate"], v["rate"]) for d in COMPARE_DEPTHS
+             for k, v in neg["detection"][f"{d:g}"].items()]
+    rows.append(ValidationRow(
+        "Sections 3.6-3.7", "detection rate of small cracks with switching vs negative feedback "
+        "(each with its own detector, same recipe and nominal threshold rank; ball bearing; "
+        f"{n['cracked']} / {neg['sizes']['cracked']} fresh rotors)",
+        "switching makes the small crack visible", "; ".join(
+            f"a/D {d:g} at {k} dB: {100 * a:.0f} % vs {100 * b:.0f} %" for d, k, a, b in pairs),
+        "switching higher", "agrees" if all(a >= b for *_, a, b in pairs)
+        and any(a > b for *_, a, b in pairs) else "differs",
+        "With the crossing line ratios switching shows no advantage here. The negative-feedback "
+        f"detector ({neg['sizes']['calibration']} calibration rotors, threshold "
+        f"{neg['threshold']:.2f} z against {det.threshold_:.2f} for switching) has no "
+        "fresh false-alarm test, so the rates compare at the same nominal rank only. The "
+        "reversed loop lowers the damping of the disk-1 mode for healthy rotors too; the "
+        "actuator at disk 1 cannot reach the disk-2 mode of the tuned DMSDM (k4 at its lower "
+        "bound)."))
+    return {"switching_vs_negative": {"negative_feedback": neg, "switching": {
+                f"{d:g}": dr[f"{d:g}"] for d in COMPARE_DEPTHS}},
+            "false_alarms": fa, "false_alarm_random_snr": st["false_alarm_random_snr"],
+            "false_alarm_noise_free": st["false_alarm_noise_free"], "detection": dr,
+            "limit_of_detection": lod, "sizes": n, "threshold": det.threshold_,
+            "detector": det.to_dict()}
 
 
 def _depth_for_loss(loss: float) -> float:
@@ -443,7 +398,8 @@ def _appendix_part(rows, report, outdir: Path, quick: bool):
                 f, a = amplitude_spectrum(x, 1000.0)
                 lines = find_combination_lines(
                     f, a, bases, inputs_hz=inputs, max_order=(6, 4) if len(bases) == 2 else (4, 2),
-                    max_total=8 if len(bases) == 2 else 4, min_rel_db=-60.0, fmax_hz=150.0)
+                    max_total=8 if len(bases) == 2 else 4, min_rel_db=-300.0, fmax_hz=150.0,
+                    snr_db=LINE_SNR_DB)
                 spectra[depth] = (a, lines)
                 ax.semilogy(f, np.maximum(a, 1e-14), lw=0.6, label=f"crack {depth:.0%}")
             cmp = compare_lines(f, spectra[0.0][0], spectra[0.4][0], spectra[0.0][1],
@@ -455,6 +411,11 @@ def _appendix_part(rows, report, outdir: Path, quick: bool):
                    >= 0.01 * spectra[d][0][i1]] for d in (0.0, 0.4)]
             comb = [sorted(ln.frequency_hz for ln in spectra[d][1]
                            if ln.kind in ("combination", "unmatched")) for d in (0.0, 0.4)]
+            latt = [sorted(ln.frequency_hz for ln in spectra[d][1] if ln.kind == "combination")
+                    for d in (0.0, 0.4)]
+            lvl = [{f"{ln.frequency_hz:g}": 20 * math.log10(ln.amplitude / spectra[d][0].max())
+                    for ln in spectra[d][1] if ln.kind in ("combination", "unmatched")}
+                   for d in (0.0, 0.4)]
             # amplitude difference over every line of either spectrum (inputs excluded)
             allf = sorted({ln.frequency_hz for d in (0.0, 0.4) for ln in spectra[d][1]
                            if ln.kind != "input"})
@@ -462,14 +423,17 @@ def _appendix_part(rows, report, outdir: Path, quick: bool):
             dall = 20 * np.log10((spectra[0.4][0][idx] + 1e-30) / (spectra[0.0][0][idx] + 1e-30))
             out.setdefault(name, {})[key] = {
                 "nX_healthy": nx[0], "nX_cracked": nx[1], "other_lines_healthy_hz": comb[0],
-                "other_lines_cracked_hz": comb[1], "max_abs_delta_db_other": cmp["max_abs_delta_db"],
+                "other_lines_cracked_hz": comb[1], "combination_lines_healthy_hz": latt[0],
+                "combination_lines_cracked_hz": latt[1], "line_level_db_healthy": lvl[0],
+                "line_level_db_cracked": lvl[1], "max_abs_delta_db_other": cmp["max_abs_delta_db"],
                 "max_abs_delta_db_all": float(np.max(np.abs(dall))) if dall.size else 0.0,
                 "median_abs_delta_db_all": float(np.median(np.abs(dall))) if dall.size else 0.0}
             table.append({"test": name, "bearing, supports": key,
                           "nX healthy / 40 %": f"{nx[0]} / {nx[1]}",
                           "other lines healthy (Hz)": ", ".join(f"{v:g}" for v in comb[0]),
                           "other lines 40 % (Hz)": ", ".join(f"{v:g}" for v in comb[1]),
-                          "max |dA| all lines (dB)": f"{out[name][key]['max_abs_delta_db_all']:.1f}"})
+                          "max |dA| all lines (dB)":
+                              f"{out[name][key]['max_abs_delta_db_all']:.1f}"})
             ax.set_title(f"{name}: {key}", fontsize=8)
             ax.set_xlim(0, 150)
             ax.legend(fontsize=6)
@@ -478,29 +442,55 @@ def _appendix_part(rows, report, outdir: Path, quick: bool):
                       "40 % crack.", save_to=outdir / f"appendix_{name.split()[0]}_"
                       f"{len(out)}.png")
         plt.close(fig)
-    report.section("Appendix A: lines found", "Peaks 20 dB above the running-median floor and "
-                   "within 60 dB of the largest, matched to r X + s Omega2 (AHE) or to "
-                   "second-order intermodulation of the tones (MSE).")
+    report.section("Appendix A: lines found", f"Peaks {LINE_SNR_DB:g} dB above the local "
+                   "noise floor (running median of the spectrum over +-25 bins; in these "
+                   "noise-free simulations the solver's floor, about 130 dB below the 1X line) "
+                   "with no cut relative to the largest line (a -60 dB cut relative to the "
+                   "excitation's own response dropped the crack's lines), matched to r X + s "
+                   "Omega2 (AHE) or to second-order intermodulation of the tones (MSE). "
+                   "'unmatched' lines (e.g. the ball-pass lines of the ball bearing) are listed "
+                   "with the others; the JSON summary has each line's level below the largest.")
     report.table(table)
     # Rows: the thesis's statements.
     a1 = out["A.1 (no excitation, 27 Hz)"]
+    ours_a1 = [a1["LB, flexible"]["nX_cracked"], a1["LB, rigid"]["nX_cracked"],
+               a1["BB, flexible"]["nX_healthy"], a1["BB, rigid"]["nX_cracked"]]
+    th_a1 = thesis_value("chapter3.appendix_a1_harmonics")
     rows.append(ValidationRow(
         "Figure A.1", "harmonics nX at 27 Hz spin, 40 % crack: LB flexible; LB rigid; "
         "BB healthy flexible; BB 40 % rigid", "1-2X; 1-4X; 1-2X; 1-3X",
-        f"{a1['LB, flexible']['nX_cracked']}; {a1['LB, rigid']['nX_cracked']}; "
-        f"{a1['BB, flexible']['nX_healthy']}; {a1['BB, rigid']['nX_cracked']}",
-        "qualitative", "qualitative", "Counted above 1 % (-40 dB) of the 1X amplitude (a "
-        "noise-free simulation has no floor); the thesis's dynamic range is unknown."))
+        "; ".join(str(v) for v in ours_a1), "same harmonic lists",
+        "agrees" if ours_a1 == th_a1 else "differs", "Counted above 1 % (-40 dB) of the 1X "
+        "amplitude (a noise-free simulation has no floor); the thesis's dynamic range is "
+        "unknown."))
     a2 = out["A.2 (AHE 18 Hz)"]
+    # the thesis's lists (lattice frequencies besides inputs and nX) per configuration:
+    # (healthy, 40 %); None = not stated
+    rigid = thesis_value("chapter3.appendix_a2_bb_rigid_hz")
+    th_a2 = {"LB, flexible": (None, thesis_value("chapter3.appendix_a2_lb_flexible_cracked_hz")),
+             "BB, flexible": (thesis_value("chapter3.appendix_a2_bb_flexible_healthy_hz"), None),
+             "BB, rigid": (rigid, rigid)}
     for key in ("LB, flexible", "BB, flexible", "BB, rigid"):
         if key in a2:
             v = a2[key]
+            th_h, th_c = th_a2[key]
+            same = ((th_h is None or v["combination_lines_healthy_hz"] == th_h)
+                    and (th_c is None or v["combination_lines_cracked_hz"] == th_c))
+            lv = {**v["line_level_db_healthy"], **v["line_level_db_cracked"]}
+            unm = [sorted(set(v[f"other_lines_{h}_hz"]) - set(v[f"combination_lines_{h}_hz"]))
+                   for h in ("healthy", "cracked")]
             rows.append(ValidationRow(
-                "Figure A.2", f"AHE 18 Hz, {key}: lines besides inputs and nX, healthy; 40 %",
-                {"LB, flexible": "40 %: 45 Hz", "BB, flexible": "healthy: 9, 36, 45 Hz; "
-                 "40 %: marginal difference", "BB, rigid": "36, 45 Hz for both"}[key],
-                f"{v['other_lines_healthy_hz']}; {v['other_lines_cracked_hz']}", "qualitative",
-                "qualitative", "Combination lines r X + s Omega2 found automatically."))
+                "Figure A.2", f"AHE 18 Hz, {key}: combination lines r X + s Omega2 besides "
+                "inputs and nX, healthy; 40 % (Hz)",
+                f"{th_h if th_h is not None else 'not stated'}; "
+                f"{th_c if th_c is not None else 'not stated (marginal difference)'}",
+                f"{v['combination_lines_healthy_hz']}; {v['combination_lines_cracked_hz']}"
+                + (f" (unmatched lines too: healthy {unm[0]}, 40 % {unm[1]})"
+                   if key.startswith("BB") else ""),
+                "same lists", "agrees" if same else "differs",
+                f"Lines {LINE_SNR_DB:g} dB above the local floor, at "
+                + (f"{min(lv.values()):.0f} to {max(lv.values()):.0f} dB" if lv else "-")
+                + " below the largest line: a sensor needs that dynamic range to see them."))
     lb = [v["LB, flexible"]["max_abs_delta_db_all"] for v in out.values()]
     bb = [v["BB, flexible"]["max_abs_delta_db_all"] for v in out.values()]
     bbm = [v["BB, flexible"]["median_abs_delta_db_all"] for v in out.values()]
@@ -518,8 +508,8 @@ def _appendix_part(rows, report, outdir: Path, quick: bool):
     return out
 
 
-def run(outdir: str | Path, *, quick: bool = False, n_cal: int | None = None,
-        n_test: int | None = None) -> CaseOutput:
+def run(outdir: str | Path, *, quick: bool = False, cache_dir: str | Path | None = None
+        ) -> CaseOutput:
     """Run the diagnosis case study, writing figures into ``outdir``.
 
     Parameters
@@ -527,14 +517,15 @@ def run(outdir: str | Path, *, quick: bool = False, n_cal: int | None = None,
     outdir : path
         Directory for the figures (created).
     quick : bool
-        One configuration, 5 calibration and 3 test runs per class, two Appendix-A tests.
-    n_cal, n_test : int, optional
-        Healthy calibration runs and test runs per class (default 30 and 20; quick 5 and 3).
+        Small detector study (10 / 10 / 4 rotors), two Appendix-A tests.
+    cache_dir : path, optional
+        Where the simulated run-ups of the detector study are cached (default
+        ``outdir/../cache/crack_runs``, i.e. ``OUT/cache/crack_runs`` under ``rotorlab
+        reproduce --out OUT``: kept when the chapter is recomputed, reused when present).
     """
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
-    n_cal = n_cal or (5 if quick else 30)
-    n_test = n_test or (3 if quick else 20)
+    cache = Path(cache_dir) if cache_dir is not None else outdir.parent / "cache" / "crack_runs"
     rows: list[ValidationRow] = []
     report = Report("Crack diagnosis of the chapter-3 rotor (sections 3.4-3.8, Appendix A)")
     report.section("Regions and controller")
@@ -544,7 +535,7 @@ def run(outdir: str | Path, *, quick: bool = False, n_cal: int | None = None,
     with stage("diagnosis: run-up figures 3.10-3.16", _log):
         figs = _figures_part(rows, report, outdir, quick)
     with stage("diagnosis: detection rates", _log):
-        det = _detection_part(rows, report, outdir, quick, n_cal, n_test)
+        det = _detection_part(rows, report, outdir, quick, cache)
     report.section("Appendix A: auxiliary harmonic and multi-sine excitation")
     with stage("diagnosis: Appendix A excitation tests", _log):
         app = _appendix_part(rows, report, outdir, quick)
