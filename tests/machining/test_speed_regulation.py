@@ -51,3 +51,12 @@ def test_open_loop_and_errors():
     with pytest.raises(ParameterError, match="timing"):
         regulate_closed_loop(None, 2225.0, 4e-3, duration_s=0.5)
     assert np.isfinite(r.summary()["ptp_before_um"])
+
+
+def test_feed_ramp_is_not_read_as_chatter():
+    # Reference: 2125 rpm / 4 mm is Floquet-stable (|mu| ~ 0.9); during a feed ramp the forced
+    # response grows, which must not trigger the regulation.
+    r = regulate_closed_loop(None, 2125.0, 4e-3, duration_s=2.5, feed_ramp_s=2.0, n_speeds=41)
+    s = r.summary()
+    assert not s["detected"] and s["final_speed_rpm"] == 2125.0 and s["signal_class_end"] == "stable"
+    assert r.data["feed_per_tooth"].values[0] == 0.0  # the ramp starts from zero feed

@@ -58,3 +58,13 @@ def test_bad_records():
         chatter_features(x[:200], y[:200], FS, RPM)
     with pytest.raises(SignalError, match="equal length"):
         chatter_features(x, y[:-1], FS, RPM)
+
+
+def test_detrend_removes_a_growing_forced_response():
+    # Reference: x = (0.2 + t) p(t) with p tooth-periodic is exactly "periodic + linear trend per
+    # phase", so the detrended residual is zero (to resampling error) while the plain one is not.
+    x, y = _forced()
+    g = 0.2 + T
+    plain = chatter_features(g * x, g * y, FS, RPM)
+    det = chatter_features(g * x, g * y, FS, RPM, detrend=True)
+    assert plain["log_coherent"] > -2.0 and det["log_coherent"] < -4.0

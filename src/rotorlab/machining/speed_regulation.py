@@ -318,7 +318,7 @@ def _detect(t, x, y, speed_rpm, n_teeth, fs_hz, window_s, snr_db, rng, model=Non
     if model is not None:
         p = model.predict(xm, ym, fs_hz, speed_rpm)
         return p["chatter"], p["label"]
-    f = chatter_features(xm, ym, fs_hz, speed_rpm, n_teeth)
+    f = chatter_features(xm, ym, fs_hz, speed_rpm, n_teeth, detrend=True)  # robust to a feed ramp
     ch = f["log_coherent"] > -1.5 and f["residual_growth"] > -0.1
     return ch, ("period_two" if f["period_two_ratio"] < 0.3 else "quasi_periodic") if ch else "stable"
 
@@ -333,7 +333,8 @@ def regulate_closed_loop(spec: MillingSpec | None, speed_rpm: float, depth_m: fl
     After ``start_s`` every chunk ends with a detection on the last ``window_s`` of the measured
     channels (2 kHz, ``snr_db`` noise): a trained :class:`rotorlab.ml.model.ChatterModel`, or by
     default the rule "coherent non-synchronous residual above 3 % of the motion and not decaying"
-    (:func:`rotorlab.ml.features.chatter_features`). After ``confirm`` chatter windows in a row
+    (:func:`rotorlab.ml.features.chatter_features` with ``detrend``: a forced response growing
+    during a feed ramp is not read as chatter). After ``confirm`` chatter windows in a row
     the speed is chosen by :func:`choose_speed` and the spindle ramps to it over ``ramp_s`` in
     the same run; the run goes on to ``duration_s``. Verification: the class the clean signal
     shows over the last ``window_s`` (:func:`rotorlab.ml.features.signal_class`) and the detector

@@ -91,7 +91,18 @@ def _section_stats(P):
     return rms, float(d2 / d1) if d1 > 0 else 0.0
 
 
-def chatter_features(x, y, fs_hz: float, speed_rpm: float, n_teeth: int = 1) -> dict[str, float]:
+def _residual(X, detrend: bool):
+    """Non-synchronous residual of ``X`` (n_periods, m): minus the per-phase mean (and linear trend)."""
+    if not detrend or X.shape[0] < 3:
+        return X - X.mean(axis=0)
+    k = np.arange(X.shape[0], dtype=float)
+    k -= k.mean()
+    b = (k[:, None] * X).sum(axis=0) / (k * k).sum()
+    return X - X.mean(axis=0) - k[:, None] * b[None, :]
+
+
+def chatter_features(x, y, fs_hz: float, speed_rpm: float, n_teeth: int = 1, *,
+                     detrend: bool = False) -> dict[str, float]:
     """Chatter features of a (noisy) two-channel displacement record.
 
     Parameters
@@ -104,6 +115,9 @@ def chatter_features(x, y, fs_hz: float, speed_rpm: float, n_teeth: int = 1) -> 
         Spindle speed (rpm).
     n_teeth : int
         Teeth (the section is taken once per tooth period).
+    detrend : bool
+        Also remove a forced response growing linearly over the record (a per-phase linear fit),
+        e.g. during a feed ramp; the saved models are trained without it.
 
     Returns
     -------
@@ -133,7 +147,7 @@ def chatter_features(x, y, fs_hz: float, speed_rpm: float, n_teeth: int = 1) -> 
     size = max(float(np.hypot(np.ptp(X), np.ptp(Y))), tiny)
     P = np.stack([X[:, 0], Y[:, 0]], axis=1)
     rms, p2 = _section_stats(P)
-    RX, RY = X - X.mean(axis=0), Y - Y.mean(axis=0)
+    RX, RY = _residual(X, detrend), _residual(Y, detrend)
     var_tot = max(float(np.var(X) + np.var(Y)), tiny)
     var_res = float(np.mean(RX**2) + np.mean(RY**2))
     rx, ry = RX.ravel(), RY.ravel()
