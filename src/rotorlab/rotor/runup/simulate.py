@@ -530,8 +530,19 @@ def simulate_runup(model, spec: RunupSpec, *, bearing: BallBearingSpec | None = 
                      or external is not None)
     method = choose_method(model, spec, nonlinear)
     info["integrator"] = "HHT-alpha" if method == "implicit" else "DOP853"
+    what = f"The run-up of '{model.name}' ({spec.end_time:g} s simulated)"
     est = estimate_runup(model, spec, n_sel_guess, n_balls=n_balls, check=method == "explicit",
-                         what=f"The run-up of '{model.name}' ({spec.end_time:g} s simulated)")
+                         what=what)
+    if method == "implicit":  # its own cost: ~12 n^2 flop per step (no stability limit)
+        from rotorlab.core import budget
+
+        est = budget.time_steps(what, min(implicit_steps(model, spec), spec.max_steps), 2 * n,
+                                "loosen rtol (the implicit path's steps grow as rtol^(-1/3)) "
+                                "or shorten duration_s.",
+                                stored_values=(spec.end_time * spec.sample_rate_hz + 1)
+                                * (n_sel_guess + 3),
+                                seconds_per_step=12.0 * n * n / budget.FLOPS + 1e-6)
+        budget.check(est)
     gravity = np.asarray(model.gravity, float) if spec.gravity else np.zeros(n)
     tabs = profile_tables(spec.profile)
     P = _k.pack(np.asarray(model.M, float), C, np.asarray(model.G, float),
