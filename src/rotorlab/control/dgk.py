@@ -66,7 +66,7 @@ def fit_complex(omega, values, n_poles: int = 6):
     >>> import numpy as np, control
     >>> w = np.logspace(-1, 2, 60)
     >>> true = control.tf([2.0], [1, 3.0])
-    >>> fit = fit_complex(w, true(1j * w), n_poles=4)
+    >>> fit = fit_complex(w, true(1j * w), n_poles=12)
     >>> bool(np.max(np.abs(fit(1j * w) - true(1j * w))) < 1e-2)
     True
     """
@@ -275,14 +275,18 @@ def dgk_iteration(P, nmeas: int, ncon: int, blocks, omega=None, max_iter: int = 
             reason = "deadline"
             break
         d, gt, gh = _scalings(cl, blocks, w, peak)
+        # fit on the upper 5 decades only: slower fitted poles would sit "on the axis" for
+        # the synthesis' stabilisability test (relative to the fastest plant mode)
+        fw = w >= 1e-5 * w.max()
+        wf, d, gt, gh = w[fw], d[:, fw], gt[:, fw], gh[:, fw]
         dfits, hfits, psis = [], [], []
         one = __import__("control").ss([], [], [], [[1.0]])
         for i, b in enumerate(blocks):
             last = i == len(blocks) - 1
-            dfits.append(fit_dscale(w, d[i], order=0 if last else d_order))
+            dfits.append(fit_dscale(wf, d[i], order=0 if last else d_order))
             if b.kind == "real" and np.max(gt[i]) > 1e-6:
-                hfits.append(fit_dscale(w, gh[i], order=d_order))
-                psis.append(fit_complex(w, -1j * peak * gt[i] * gh[i], n_poles=g_poles))
+                hfits.append(fit_dscale(wf, gh[i], order=d_order))
+                psis.append(fit_complex(wf, -1j * peak * gt[i] * gh[i], n_poles=g_poles))
             else:
                 hfits.append(one)
                 psis.append(None)
