@@ -199,6 +199,8 @@ def run_modal_study(config: Path, out: Path, *, ross: bool = False,
                 "whirl red, backward blue; circles mark critical speeds.")
     rep.table(summary["campbell"]["critical_speeds"] or [{"critical": "none in range"}])
     rep.figure(cres.plot().figure, "Campbell diagram")
+    rep.figure(cres.plot_log_dec().figure, "Logarithmic decrement of each whirl versus speed "
+               "(stability; speed-dependent bearing tables evaluated at each speed)")
     rep.section("Receptance FRFs", f"At spin speed {opts.frf_speed_hz:g} Hz.")
     rep.figure(fres.plot()[0].figure, "Bode plot")
     with staged_output(out) as stage:
