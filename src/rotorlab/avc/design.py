@@ -15,6 +15,12 @@ Analyses on the plant of :mod:`rotorlab.avc.plant` (thesis sec. 5.3-5.9):
   range is therefore verified separately: the mixed-mu upper bound of the sampled-data loop
   with continuous uncertainty (:func:`sampled_rs_mu`) and the eigenvalues of the sampled loop
   with independently rebuilt plants on a grid of the range (:func:`robust_grid_check`).
+  Robust performance with the parameters kept real: the certified mixed-mu peak of the D-K
+  controller (:func:`rotorlab.control.mu_peak.mu_peak`), the nominal-performance bound
+  (:func:`rotorlab.control.dgk.nominal_performance_bound`: no controller can go below it)
+  and optionally D,G-K iterations (:func:`rotorlab.control.dgk.dgk_iteration`).  The
+  frequency-free check of robust stability is :func:`sampled_real_margin` (discrete
+  closed-loop eigenvalues along real-parameter directions, bisection on the scale).
 * :func:`match_derivative` -- a derivative (velocity) feedback with the same peak unbalance
   response at disk 1 as a given controller, for Figure 5.11.
 * :func:`unbalance_response` -- sampled-data unbalance response (fundamental component) at
