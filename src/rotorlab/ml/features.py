@@ -217,8 +217,8 @@ def signal_class(x, y, fs_hz: float, speed_rpm: float, n_teeth: int = 1, *, spre
     Examples
     --------
     >>> t = np.arange(0, 2, 1 / 2000)
-    >>> k = np.floor(t * 35)
-    >>> signal_class(np.cos(2 * np.pi * 35 * t) + 0.3 * (-1.0) ** k, 0 * t, 2000.0, 2100.0)["label"]
+    >>> sub = 0.3 * np.cos(np.pi * 35 * t + 0.3)  # half the tooth-passing frequency
+    >>> signal_class(np.cos(2 * np.pi * 35 * t) + sub, np.sin(2 * np.pi * 35 * t), 2000.0, 2100.0)["label"]
     'period_two'
     """
     x, y, tooth_hz = check_record(x, y, fs_hz, speed_rpm, n_teeth)
