@@ -281,7 +281,7 @@ def _detection_part(rows, report, outdir: Path, quick: bool, cache_dir: Path):
     fig.tight_layout()
     report.figure(fig, "Left: detection rate against SNR per crack depth a/D (fresh rotors). "
                   "Middle: limit of detection (smallest a/D of the list detected in >= 95 %) "
-                  "against SNR. Right: scores of fresh healthy rotors against SNR with the "
+                  f"against SNR ({min(DEPTHS):g}, the smallest tried, is an upper bound). Right: scores of fresh healthy rotors against SNR with the "
                   "threshold: the healthy distribution does not move with the sensor's SNR.",
                   save_to=outdir / "detection_vs_snr.png")
     plt.close(fig)

@@ -16,7 +16,9 @@ Pipeline (every step works on a measured record as well as on our simulations):
 * :func:`region_features` - the crack indicators from the region-II STFT: line amplitudes
   relative to 1X, and (the default detector's) the power along 2X/3X near the instants they
   cross each critical relative to the measured noise floor (:func:`crossing_features`);
-* :class:`CrackDetector` - scikit-learn-style one-class detector calibrated on healthy rotors;
+* :class:`CrackDetector` - the first one-class detector on the line-over-noise-floor
+  features (kept for comparison; its healthy scores grow with the sensor's SNR); the bundled
+  detector is :class:`rotorlab.diagnosis.line_ratio.LineRatioDetector`;
 * :func:`make_runup_dataset` - simulated healthy/cracked run-ups through the sweep engine.
 
 References: Silani et al. (2013) for STFT of cracked run-ups; Mayes & Davies (1984) for the

@@ -234,13 +234,15 @@ def make_runup_dataset(n: int, crack_depths=(0.05, 0.1, 0.2, 0.3, 0.4), switchin
 
 
 def calibrate_default(path, n: int = 120, random_state: int = 2026, workers: int | None = None):
-    """Calibrate the bundled detector on ``n`` healthy switching-control run-ups and save it.
+    """Calibrate the first (line-over-noise-floor) CrackDetector on ``n`` healthy run-ups.
+
+    Superseded as the bundled detector by the SNR-independent
+    :class:`~rotorlab.diagnosis.line_ratio.LineRatioDetector`
+    (:func:`rotorlab.diagnosis.crack_study.calibrate_bundled`): this one's healthy scores grow
+    with the sensor's SNR. Kept for comparison; write it elsewhere than the bundled path.
 
     The stored ``criticals_hz`` (nominal machine, bearing linearised at its static load) are
-    information only: the diagnosis takes the criticals from the user or from the record.
-    Command (documented in the diagnosis report)::
-
-        python -m rotorlab.diagnosis.crack_dataset src/rotorlab/data/crack_detector_default.json
+    information only.
     """
     X, y = make_runup_dataset(n, (), True, True, random_state, workers=workers)
     det = CrackDetector(false_alarm_rate=0.05).fit(X)
@@ -257,7 +259,11 @@ def calibrate_default(path, n: int = 120, random_state: int = 2026, workers: int
 if __name__ == "__main__":  # pragma: no cover
     import sys
 
-    out = calibrate_default(sys.argv[1] if len(sys.argv) > 1 else default_detector_path())
+    # the bundled detector is the LineRatioDetector of rotorlab.diagnosis.crack_study
+    from rotorlab.diagnosis.crack_study import calibrate_bundled
+
+    out = calibrate_bundled(sys.argv[1] if len(sys.argv) > 1 else default_detector_path(),
+                            sys.argv[2] if len(sys.argv) > 2 else "results/cache/crack_runs")
     print(out)
 
 

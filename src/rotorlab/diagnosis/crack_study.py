@@ -223,7 +223,7 @@ def run_switching_comparison(cache_dir, *, quick: bool = False, workers: int = 1
     """
     from dataclasses import replace
 
-    n = {k: (4 if quick else v) for k, v in COMPARE_SIZES.items()}
+    n = {"calibration": 10, "cracked": 4} if quick else dict(COMPARE_SIZES)
     cal = [replace(c, switching=False) for c in
            sample_cases(n["calibration"], (), False, True, SEEDS["calibration"])]
     crk = [replace(c, switching=False) for c in
