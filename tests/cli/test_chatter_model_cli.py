@@ -149,3 +149,23 @@ def test_other_version_allowed_with_a_note(app, model, tmp_path):
 def test_old_form_still_runs_the_study(app):
     res = runner.invoke(app, ["chatter", "--help"])
     assert res.exit_code == 0 and "train" in res.output and "monitor" in res.output
+
+
+def test_regulate_prints_pocket_margin_and_why(app, tmp_path):
+    # Reference: the chosen speed's Floquet multiplier (spectral) at 1.1 x the depth for fn x 1.01,
+    # computed here independently of the CLI; the saved run carries the spindle speed history.
+    from rotorlab.machining.milling import milling_model
+    from rotorlab.machining.speed_regulation import RegulationRunResult, _scaled
+    from rotorlab.stability.lobes import multipliers
+
+    out = tmp_path / "reg"
+    res = runner.invoke(app, ["chatter", "regulate", "--speed-rpm", "2225", "--depth-mm", "4", "--duration-s", "2.5",
+                              "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "pocket" in res.stdout and "margin" in res.stdout and "why:" in res.stdout
+    s = json.loads((out / "summary.json").read_text())
+    assert s["suppressed"] and s["signal_class_end"] == "stable"
+    mu = multipliers(milling_model(_scaled(MillingSpec(), 1.01)), s["final_speed_rpm"], 4.4e-3, method="spectral")
+    assert abs(mu[0]) < 1.0
+    r = RegulationRunResult.load(out / "regulation.nc")
+    assert r.data["spindle_rpm"].values[-1] == pytest.approx(s["final_speed_rpm"])

@@ -326,6 +326,8 @@ def register(app: typer.Typer) -> None:
         feed_ramp_s: float = typer.Option(0.0, "--feed-ramp-s", help="Feed ramp from zero (s); the thesis "
                                           "experiment reaches 0.1 mm/rev in 4 s."),
         duration_s: float = typer.Option(3.0, "--duration-s", help="Simulated time (s)."),
+        model: Path = typer.Option(None, "--model", help="Detector saved by rotorlab chatter train (default: the "
+                                   "built-in coherent-residual rule)."),
     ):
         from rotorlab.machining.speed_regulation import regulate_closed_loop
 
@@ -336,7 +338,13 @@ def register(app: typer.Typer) -> None:
             from rotorlab.machining.chatter_config import ChatterConfig
 
             spec = ChatterConfig.from_toml(config).milling
-        r = regulate_closed_loop(spec, speed_rpm, depth_mm * 1e-3, duration_s=duration_s, feed_ramp_s=feed_ramp_s)
+        det = None
+        if model is not None:
+            from rotorlab.ml.model import ChatterModel
+
+            det = ChatterModel.load(model)
+        r = regulate_closed_loop(spec, speed_rpm, depth_mm * 1e-3, duration_s=duration_s, feed_ramp_s=feed_ramp_s,
+                                 model=det)
         s = r.summary()
         for line in s["report"]:
             typer.echo(line)
