@@ -277,3 +277,7 @@ def periodic_costs(quick: bool) -> dict:
         b = r.summary()["boundaries"]
         out[name] = {"n_speeds": int(spec.n_speeds), "time_s": t, "max_estimate": b["max_error_estimate"]}
     return out
+
+
+if __name__ == "__main__":
+    main()
