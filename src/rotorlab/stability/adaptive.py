@@ -211,6 +211,33 @@ def control_boundaries(make_evaluator, found, orders, method: str, tol: float, d
         k = k[orders[S[k]] < new[loc[k]]]
         if k.size == 0:
             break
+        # secant step at the finer order from w0 and w0 (1 + d): two evaluations; accepted
+        # where it moves the root by less than tol / 2 with the slope sign of the boundary
+        # (log rho is smooth and nearly linear there), else the bracketed search below
+        w0 = W[k]
+        ds = np.maximum(tol, 1e-3)
+        wa, wb = w0, w0 * (1 + ds)
+        ra, ma = ev(loc[k], wa)
+        rb, mb = ev(loc[k], wb)
+        fa, fb = np.log(np.maximum(ra, 1e-300)), np.log(np.maximum(rb, 1e-300))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            slope = (fb - fa) / (wb - wa)
+            w1 = wa - fa / slope
+            e1 = richardson_factor(method) * np.abs(w1 - w0) / w1
+        acc = np.isfinite(w1) & (np.sign(slope) == D[k]) & (e1 <= tol / 2) & (w1 > 0)
+        if acc.any():
+            ka = k[acc]
+            W[ka], E[ka] = w1[acc], e1[acc]
+            # the multiplier at w1: linear interpolation of the same (dominant) branch
+            t = ((w1 - wa) / (wb - wa))[acc]
+            same = np.abs(mb[acc] - ma[acc]) < 0.05 * np.abs(ma[acc])
+            MU[ka] = np.where(same, ma[acc] + t * (mb[acc] - ma[acc]),
+                              np.where(np.abs(fa[acc]) < np.abs(fb[acc]), ma[acc], mb[acc]))
+            pending[ka] = False
+        k = k[~acc]
+        if k.size == 0:
+            orders[sp] = np.maximum(orders[sp], new)
+            continue
         w0 = W[k]
         # brackets stay between the midpoints to the neighbouring boundaries of the same speed
         lim_lo, lim_hi = _neighbour_limits(S, W, k, depth_max)

@@ -810,7 +810,7 @@ def lobes(model: RegenerativeModel, speeds_rpm, depth_max_m: float, method: str 
             # with error control the automatic order may start lower (4 intervals on short
             # cuts): the second resolution raises it where the estimate asks for it
             ev = _evaluator(model, speeds, method, order, cache, 4 if error_control else 6)
-            rt0 = max(rtol, tol / 10.0) if error_control else rtol
+            rt0 = max(rtol, tol / 5.0) if error_control else rtol
             found, stable_at_max = _find_boundaries(ev, speeds.size, float(depth_max_m), int(n_scan), rt0)
             n_eval = ev.n_eval
             orders = _orders_of(ev, speeds.size, method, order)
