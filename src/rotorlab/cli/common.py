@@ -237,6 +237,7 @@ def _describe(p: Path) -> tuple[str, str]:
         files = [f for f in p.rglob("*") if f.is_file()]
         what = ("resumable sweep store (rerun the command to resume)" if "store" in p.name
                 else "chapter outputs" if p.name.startswith(("chapter", "diagnosis", "machining"))
+                else "cached simulations (reused by the next run)" if p.name == "cache"
                 else "directory")
         return _size(sum(f.stat().st_size for f in files)), f"{what}, {len(files)} files"
     what = _WHAT.get(p.name) or _WHAT.get(p.suffix, "file")

@@ -130,7 +130,7 @@ def register(app: typer.Typer) -> None:
         written = [path, out / "summary.json", out / "validation.md", out / "reproduce.log"]
         if validation_md is not None and not summary["failed"]:
             written.append(validation_md)
-        echo_written(out, written + [out / c for c in chapters if (out / c).is_dir()])
+        echo_written(out, written + [out / c for c in chapters] + [out / "cache"])
         if summary["failed"]:
             names = ", ".join(f"{f['chapter']} ({f['kind']})" for f in summary["failed"])
             kept = (f" {validation_md} was not rewritten (it would lose the failed chapters' "
