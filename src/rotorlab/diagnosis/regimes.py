@@ -34,7 +34,8 @@ were set on synthetic signals of known content and checked on simulations):
 4. ``multiple_harmonics``: at least ``min_harmonics`` (2) integer harmonics with ``|nu| >= 2``
    each above ``harmonic_rel`` (3 %) of the +1X amplitude.
 5. Otherwise the orbit is synchronous: ``forward_annular_rub`` if the rotor touches the
-   stator in more than 99 % of the samples and the Poincare section is one point (period 1),
+   stator in more than 99 % of the samples and the orbit is synchronous by both views (the
+   Poincare section is one point, or +1X carries 99 % of the power while a transient decays),
    ``no_contact`` if never (or if no clearance is given and nothing else is found:
    ``synchronous``), else ``partial_synchronous_rub``.
 
@@ -471,7 +472,7 @@ class RegimeClassifier:
         cf = feats["contact_fraction"]
         if cf is None:
             return "synchronous"
-        if cf >= self.contact_full and feats["period"] == 1:
+        if cf >= self.contact_full and (feats["period"] == 1 or frac["sync"] >= 0.99):
             return "forward_annular_rub"
         if cf == 0.0:
             return "no_contact"
