@@ -11,7 +11,13 @@ from pathlib import Path
 
 import typer
 
-from rotorlab.cli.common import check_out_dir, echo_summary, guarded, run_study_command
+from rotorlab.cli.common import (
+    check_out_dir,
+    echo_summary,
+    echo_written,
+    guarded,
+    run_study_command,
+)
 
 _HELP = """Active vibration control of the chapter-5 rotor: mu feedback (D-K), adaptive
 feed-forward, the hybrid controller; measured goals and thesis comparisons.
@@ -53,4 +59,5 @@ def register(app: typer.Typer) -> None:
         s = _run(config, out, quick)
         echo_summary({"goals": {k: v.get("met") for k, v in s["goals"].items()},
                       "controller_order": [s["mu_design"]["order_full"],
-                                           s["mu_design"]["order_reduced"]], "out": str(out)})
+                                           s["mu_design"]["order_reduced"]]})
+        echo_written(out)

@@ -12,7 +12,13 @@ from pathlib import Path
 
 import typer
 
-from rotorlab.cli.common import check_out_dir, echo_summary, guarded, run_study_command
+from rotorlab.cli.common import (
+    check_out_dir,
+    echo_summary,
+    echo_written,
+    guarded,
+    run_study_command,
+)
 from rotorlab.core import budget
 
 _HELP = """Precision control of a ball screw drive: position/mass-dependent plant, cascade
@@ -59,5 +65,5 @@ def register(app: typer.Typer) -> None:
         with budget.confirm_long(yes):
             s = _run(config, out, quick)
         echo_summary({"max_error_um": {k: round(v["max_error_um"], 1) for k, v in
-                                       s["abrupt"].items() if isinstance(v, dict)},
-                      "out": str(out)})
+                                       s["abrupt"].items() if isinstance(v, dict)}})
+        echo_written(out)

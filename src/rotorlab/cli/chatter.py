@@ -18,7 +18,7 @@ from pathlib import Path
 import typer
 import typer.core
 
-from rotorlab.cli.common import check_out_dir, guarded, staged_output, write_summary
+from rotorlab.cli.common import check_out_dir, echo_written, guarded, staged_output, write_summary
 from rotorlab.core import budget
 
 _HELP = """Milling chatter: time-domain simulation of every cut (speeds x depths), Floquet
@@ -218,7 +218,7 @@ def register(app: typer.Typer) -> None:
             acc = s["cnn"]["test_accuracy"]
             typer.echo(f"cnn {s['cnn']['image']}: held-out accuracy "
                        + ("n/a" if acc is None else f"{100 * acc:.1f} %") + f" on {s['cnn']['n_test']} points")
-        typer.echo(f"out: {out}")
+        echo_written(out)
 
     @grp.command("train", help="Simulate a grid of the process and save a versioned chatter detector "
                  "(features + gradient boosting; classes: stable / period_two / quasi_periodic).\n\n"
@@ -352,6 +352,6 @@ def register(app: typer.Typer) -> None:
             with staged_output(out) as stage:
                 r.save(stage / "regulation.nc")
                 write_summary(stage / "summary.json", s)
-            typer.echo(f"out: {out}")
+            echo_written(out)
 
     app.add_typer(grp, name="chatter")

@@ -13,7 +13,14 @@ from typing import Annotated
 import typer
 from pydantic import Field
 
-from rotorlab.cli.common import check_out_dir, echo_summary, guarded, staged_output, write_summary
+from rotorlab.cli.common import (
+    check_out_dir,
+    echo_summary,
+    echo_written,
+    guarded,
+    staged_output,
+    write_summary,
+)
 from rotorlab.core import budget
 from rotorlab.core.errors import ParameterError, message
 from rotorlab.core.spec import Spec, Unit, missing_table_message, read_toml
@@ -233,4 +240,4 @@ def register(app: typer.Typer) -> None:
         echo_summary(summary["modal"], ["natural_frequencies_hz", "mode_planes"])
         crit = [c["speed_hz"] for c in summary["campbell"]["critical_speeds"]]
         typer.echo(f"critical_speeds_hz: {crit}")
-        typer.echo(f"wrote {out}")
+        echo_written(out)

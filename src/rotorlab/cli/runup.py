@@ -15,7 +15,14 @@ from pathlib import Path
 
 import typer
 
-from rotorlab.cli.common import check_out_dir, echo_summary, guarded, staged_output, write_summary
+from rotorlab.cli.common import (
+    check_out_dir,
+    echo_summary,
+    echo_written,
+    guarded,
+    staged_output,
+    write_summary,
+)
 from rotorlab.core import budget
 from rotorlab.core.errors import ParameterError, message
 from rotorlab.rotor.runup.config import build_inputs
@@ -99,3 +106,4 @@ def register(app: typer.Typer) -> None:
         with budget.confirm_long(yes):
             summ = run_runup(config, out)
         echo_summary(summ, ["duration_s", "final_speed_hz", "steps_accepted", "wall_time_s"])
+        echo_written(out)

@@ -13,7 +13,7 @@ from typing import Annotated
 import typer
 from pydantic import Field
 
-from rotorlab.cli.common import check_out_dir, guarded, staged_output, write_summary
+from rotorlab.cli.common import check_out_dir, echo_written, guarded, staged_output, write_summary
 from rotorlab.core.errors import ParameterError, message
 from rotorlab.core.spec import Spec, Unit, read_toml
 
@@ -177,4 +177,4 @@ def register(app: typer.Typer) -> None:
                 line += (f", SM {p['separation_margin_pct']:.1f} % (required "
                          f"{p['required_margin_pct']:.1f} %, {'ok' if p['margin_ok'] else 'FAIL'})")
             typer.echo(line)
-        typer.echo(f"wrote {out}")
+        echo_written(out)
