@@ -13,7 +13,7 @@ from pathlib import Path
 
 import typer
 
-from rotorlab.cli.common import check_out_dir, guarded, staged_output, write_summary
+from rotorlab.cli.common import check_out_dir, echo_written, guarded, staged_output, write_summary
 from rotorlab.core.errors import SignalError, message
 
 _HELP = """Crack diagnosis of a recorded run-up (time, speed or tachometer, displacement).
@@ -165,4 +165,4 @@ def register(app: typer.Typer) -> None:
             typer.echo(f"region-II SNR: {s['snr_region_ii_db']:.1f} dB (whole run-up about "
                        f"{s['snr_region_ii_db'] + off:.0f} dB)")
         if out is not None:
-            typer.echo(f"out: {out}")
+            echo_written(out)

@@ -17,7 +17,14 @@ from pathlib import Path
 
 import typer
 
-from rotorlab.cli.common import check_out_dir, echo_summary, guarded, staged_output, write_summary
+from rotorlab.cli.common import (
+    check_out_dir,
+    echo_summary,
+    echo_written,
+    guarded,
+    staged_output,
+    write_summary,
+)
 from rotorlab.core import budget
 from rotorlab.core.interrupt import keeps_store
 from rotorlab.core.spec import read_toml
@@ -90,7 +97,7 @@ def rub_command(
             more = f"{p['settle_more_s']:.1f} s more" if p["settle_more_s"] else "longer"
             typer.echo(f"  {where}: {p['label']}, growth {p['growth_rate_per_s']:+.3g} 1/s, "
                        f"settle {more}")
-    typer.echo(f"written: {out}")
+    echo_written(out)
 
 
 def register(app: typer.Typer) -> None:
