@@ -171,9 +171,17 @@ def test_variable_pitch_generic_methods_agree_and_uniform_limit():
     var = milling_model(s, 6e8, 2e8, 0.5, 3, "down", pitch_deg=[110.0, 120.0, 130.0])
     sysv = var.system(9000.0, 1e-4)
     assert sysv.delays.size == 3 and sysv.period == pytest.approx(60 / 9000.0)
-    w1 = lobes(var, [9000.0], 2e-3, method="sd1", order=120, n_scan=6).data["min_depth_m"].values
-    w0 = lobes(var, [9000.0], 2e-3, method="sd0", order=120, n_scan=6).data["min_depth_m"].values
+    w1 = lobes(var, [9000.0], 2e-3, method="sd1", order=120, n_scan=6,
+               error_control=False).data["min_depth_m"].values
+    w0 = lobes(var, [9000.0], 2e-3, method="sd0", order=120, n_scan=6,
+               error_control=False).data["min_depth_m"].values
     np.testing.assert_allclose(w1, w0, rtol=1e-2)
+    # with error control the first-order SD0 cannot meet 0.5 % at m = 240: its boundary is
+    # flagged and moved below the (more accurate) SD1 value, the safe side
+    c0 = lobes(var, [9000.0], 2e-3, method="sd0", order=120, n_scan=6).data
+    c1 = lobes(var, [9000.0], 2e-3, method="sd1", order=120, n_scan=6).data
+    assert c0["within_tolerance"].values[0, 0] == 0 and c1["within_tolerance"].values[0, 0] == 1
+    assert c0["min_depth_m"].values[0] < c1["min_depth_m"].values[0]
 
 
 def test_pd_controlled_turning_matches_closed_form():

@@ -767,8 +767,10 @@ def lobes(model: RegenerativeModel, speeds_rpm, depth_max_m: float, method: str 
         (default 0.5 %). Each boundary is located again at a finer resolution
         (:func:`rotorlab.stability.adaptive.control_boundaries`) and ``error_estimate`` is
         the difference; with the automatic spectral order the resolution is raised until
-        the estimate is within ``tol``. Boundaries that cannot meet it are moved to the
-        safe side by the estimate and flagged (``within_tolerance`` = 0).
+        the estimate is within ``tol``. With a given ``order`` (or a step method) the value
+        at the second resolution (``p + p/4``, ``2 m``) is returned with its estimate, not
+        refined further. Boundaries that do not meet ``tol`` are moved to the safe side by
+        the estimate and flagged (``within_tolerance`` = 0).
     error_control : bool
         False skips the second resolution (``error_estimate`` NaN; for convergence studies).
 
@@ -824,7 +826,7 @@ def lobes(model: RegenerativeModel, speeds_rpm, depth_max_m: float, method: str 
 
                 found, err, okb, orders = _ad.control_boundaries(
                     make_ev, found, orders, "spectral" if method == "spectral" else method, float(tol),
-                    float(depth_max_m), rtol, refine=(order is None or method != "spectral"))
+                    float(depth_max_m), rtol, refine=(order is None and method == "spectral"))
                 n_eval += sum(e.n_eval for e in counter[1:])
             else:
                 err = [[np.nan] * len(v) for v in found]
