@@ -93,7 +93,26 @@ def test_monitor_reports_latency_after_a_depth_step(app, model, tmp_path):
     line = [ln for ln in res.stdout.splitlines() if ln.startswith("ALARM")][0]
     alarm = float(line.split()[2])
     assert 2.5 < alarm <= 4.5  # after the step (no false alarm in the steady stable cut), within the record
-    assert "detection latency" in line
+    assert "detection latency" in line and "ms per window (measured)" in line
+    assert res.stdout.strip().splitlines()[-1] == "written: nothing (monitor only reads)"
+    # the same alarm with a later stated onset is a false alarm, not a negative latency
+    res = runner.invoke(app, ["chatter", "monitor", str(model), str(tmp_path / "step.npz"), "--start-s", "1.5",
+                              "--onset-s", "4.0"])
+    line = [ln for ln in res.stdout.splitlines() if ln.startswith("ALARM")][0]
+    assert "FALSE ALARM" in line and "detection latency" not in line
+
+
+def test_train_and_predict_end_with_what_they_wrote(app, model, tmp_path):
+    # train lists the model file (its real size on disk); predict writes nothing and says so
+    res = runner.invoke(app, ["chatter", "train", "--model", str(tmp_path / "m.zip"), "--quick"])
+    assert res.exit_code == 0, res.output
+    out = res.stdout.strip().splitlines()
+    assert out[-2] == "written:" and str(tmp_path / "m.zip") in out[-1]
+    assert "no period_two point" in res.stderr  # the quick grid has no period-two point: said, not hidden
+    x, y = _record(2225.0, 0.2e-3, 0.2e-3, 1.0, 2.0, 6)
+    np.savez(tmp_path / "s.npz", x=x, y=y, fs_hz=2000.0, speed_rpm=2225.0)
+    res = runner.invoke(app, ["chatter", "predict", str(model), str(tmp_path / "s.npz")])
+    assert res.exit_code == 0 and res.stdout.strip().splitlines()[-1].startswith("written: nothing")
 
 
 @pytest.mark.parametrize("case, needle", [
@@ -102,6 +121,7 @@ def test_monitor_reports_latency_after_a_depth_step(app, model, tmp_path):
     ("slow_fs", "twice the tooth-passing"),
     ("no_speed", "--speed-rpm"),
     ("bad_ext", ".csv, .npz, .wav"),
+    ("no_arrays", "arrays 'x' and 'y'"),
 ])
 def test_bad_input_exit_2(app, model, tmp_path, case, needle):
     x, y = _record(2225.0, 0.2e-3, 0.2e-3, 0.5, 1.5, 4)
@@ -126,10 +146,13 @@ def test_bad_input_exit_2(app, model, tmp_path, case, needle):
     elif case == "bad_ext":
         (tmp_path / "s.txt").write_text("1,2\n")
         args[3] = str(tmp_path / "s.txt")
+    elif case == "no_arrays":
+        np.savez(sig, a=x)
     res = runner.invoke(app, args)
     assert res.exit_code == 2, res.output
     assert res.stderr.startswith("error: ") and res.stderr.count("error: ") == 1
     assert needle in res.stderr and "Traceback" not in res.output
+    assert res.stderr.count("Fix:") == 1  # one message, not a message wrapped in another
 
 
 def test_other_version_allowed_with_a_note(app, model, tmp_path):

@@ -11,6 +11,7 @@ from rotorlab.ml.evaluation import (
     FeatureBoosting,
     ThresholdClassifier,
     blocked_folds,
+    score_on,
     wilson_interval,
 )
 from rotorlab.ml.features import FEATURE_NAMES
@@ -45,3 +46,26 @@ def test_threshold_and_boosting_on_separable_features():
     assert np.array_equal(t.predict(X), (y > 0).astype(int))
     b = FeatureBoosting().fit(X[::2], y[::2])
     assert np.mean(b.predict(X[1::2]) == y[1::2]) == 1.0
+
+
+def test_score_on_fits_on_all_of_train_and_scores_the_test_set():
+    # Reference: a separable set (chatter iff log_coherent > 0) is scored exactly (100 %), the
+    # interval is the closed-form Wilson bound at p = 1: [n / (n + z^2), 1].
+    import xarray as xr
+
+    rng = np.random.default_rng(1)
+
+    def ds(n):
+        y = rng.integers(0, 3, n)
+        X = rng.normal(0, 0.1, (n, len(FEATURE_NAMES)))
+        X[:, FEATURE_NAMES.index("log_coherent")] = np.where(y > 0, 1.0, -1.0) + rng.normal(0, 0.1, n)
+        X[:, FEATURE_NAMES.index("log_spread")] = np.where(y > 0, 1.0, -1.0)
+        return xr.Dataset({"features": (("point", "feature"), X), "label": (("point",), y.astype(float)),
+                           "floquet": (("point",), np.full(n, -1.0))},
+                          coords={"speed_rpm": (("point",), rng.uniform(1500, 2800, n)),
+                                  "depth_m": (("point",), rng.uniform(5e-4, 4e-3, n))})
+
+    r = score_on(ds(80), ds(50), classifiers=("threshold_coherent",))
+    assert r["threshold_coherent"]["binary_accuracy"] == 1.0 and r["threshold_coherent"]["n"] == 50
+    assert r["threshold_coherent"]["binary_ci"][0] == pytest.approx(50 / (50 + 1.96**2), rel=1e-12)
+    assert r["data"]["n_points"] == 50

@@ -327,7 +327,7 @@ def _cnn(rows, rep, out, summary, quick):
         independent_points,
         simulate_dataset,
     )
-    from rotorlab.ml.evaluation import evaluate
+    from rotorlab.ml.evaluation import evaluate, score_on
 
     depths = THESIS_DEPTHS_M[::2] if quick else THESIS_DEPTHS_M
     speeds = THESIS_SPEEDS_RPM[::2] if quick else THESIS_SPEEDS_RPM
@@ -409,6 +409,22 @@ def _cnn(rows, rep, out, summary, quick):
             ("Yes: " + ", ".join(match) + " match or beat the CNN within 1 point; " if match else "No; ")
             + "the detection needs no deep network once the once-per-revolution section and the synchronous "
               "residual are measured (the CNN learns the same from the locus image)."))
+    # Confirmation set seen once, after the non-deep classifiers were designed on the folds above and
+    # on the seed-1 independent set: new seed, new jittered structures, no images needed.
+    fresh = simulate_dataset(points=independent_points(60 if quick else 200, random_state=2), images=False,
+                             workers=2, floquet=False)
+    fr = score_on(train, fresh, classifiers=("threshold_spread", "threshold_coherent", "boosting"))
+    summary["detection_confirmation"] = fr
+    rows.append(ValidationRow(
+        "Section 9.7 (goal of issue 10)", f"stable vs chatter at 20 dB on a fresh confirmation set "
+        f"({fr['data']['n_points']} jittered points, seed 2, 95 % Wilson CI)", THESIS_CNN["locus"] + ", split not stated",
+        "; ".join(f"{n}: {_ci(fr[n])}" for n in ("threshold_spread", "threshold_coherent", "boosting"))
+        + f"; boosting 3 classes {_ci(fr['boosting'], '3')}, period-two recall "
+        f"{_num(fr['boosting']['recall']['period_two']['value'])} (n={fr['boosting']['recall']['period_two']['n']})",
+        ">= 98 %", "agrees" if fr["boosting"]["binary_accuracy"] >= 0.98 else "differs",
+        "Model selection: the two-stage boosting (and its feature set) was chosen while looking at the blocked folds "
+        "and the seed-1 independent set above, so those numbers are optimistic for it; this set (other seed, other "
+        "structures) was not used for any choice."))
     rows.append(ValidationRow(
         "Section 9.7", "training time per fit (CPU s, max over folds)", THESIS_TRAINING,
         ", ".join(f"{n}: {v['max']:.2f}" for n, v in s["fit_cpu_s"].items()), "<= 60 s",

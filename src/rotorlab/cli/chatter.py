@@ -254,6 +254,11 @@ def register(app: typer.Typer) -> None:
                    f"{' / '.join(map(str, t['class_counts']))}); data {t['data_wall_s']:.1f} s wall, "
                    f"fit {t['fit_cpu_s']:.2f} CPU-s")
         typer.echo(f"input: {fs_hz:g} Hz, {window_s:g} s windows, x and y displacement; model: {model}")
+        if 0 in t["class_counts"]:
+            missing = [c for c, k in zip(m.meta["classes"], t["class_counts"], strict=True) if k == 0]
+            typer.echo(f"warning: no {' / '.join(missing)} point in the training grid: the model cannot report "
+                       "that class" + (" (--quick grid; train without --quick)" if quick else ""), err=True)
+        echo_written(None, [model])
 
     @grp.command("predict", help="Classify recorded signals (CSV with x,y[,time_s] columns; NPZ with x, y "
                  "[, fs_hz, speed_rpm]; WAV with two channels) by their last window.\n\n"
@@ -277,6 +282,7 @@ def register(app: typer.Typer) -> None:
         for r, p in zip(recs, results, strict=True):
             pr = ", ".join(f"{k} {v:.2f}" for k, v in p["probabilities"].items())
             typer.echo(f"{Path(r['source']).name}: {p['label']} ({'CHATTER' if p['chatter'] else 'no chatter'}; {pr})")
+        typer.echo("written: nothing (predict only reads)")
 
     @grp.command("monitor", help="Slide the model's window over a recorded signal: class per window, alarm "
                  "time (after --confirm chatter windows in a row) and, with a known onset, the detection "
@@ -306,12 +312,18 @@ def register(app: typer.Typer) -> None:
         for w in res["windows"]:
             typer.echo(f"{w['end_s']:8.2f} s  {w['label']:<15} P(chatter) {w['p_chatter']:.2f}")
         if res["alarm_s"] is None:
-            typer.echo("no chatter alarm")
+            typer.echo("no chatter alarm" + ("" if onset is None else f" (chatter onset at {onset:g} s: missed)"))
         else:
-            typer.echo(f"ALARM at {res['alarm_s']:.2f} s ({res['label_at_alarm']})"
-                       + ("" if res["latency_s"] is None else f"; detection latency {res['latency_s']:.2f} s after "
-                          f"the onset at {onset:g} s")
-                       + f"; window {res['window_s']:g} s, hop {res['hop_s']:g} s, {res['confirm']} in a row")
+            if res["latency_s"] is None:
+                lat = ""
+            elif res["false_alarm"]:
+                lat = f"; FALSE ALARM: {-res['latency_s']:.2f} s before the onset at {onset:g} s"
+            else:
+                lat = f"; detection latency {res['latency_s']:.2f} s after the onset at {onset:g} s"
+            typer.echo(f"ALARM at {res['alarm_s']:.2f} s ({res['label_at_alarm']}){lat}"
+                       f"; window {res['window_s']:g} s, hop {res['hop_s']:g} s, {res['confirm']} in a row; "
+                       f"{1e3 * res['compute_s_per_window']:.0f} ms per window (measured)")
+        typer.echo("written: nothing (monitor only reads)")
 
     @grp.command("regulate", help="Closed-loop spindle-speed regulation in one simulation: cut at --speed-rpm "
                  "and --depth-mm, detect chatter, choose a speed with margin in speed and depth (checked for "
@@ -328,6 +340,8 @@ def register(app: typer.Typer) -> None:
         duration_s: float = typer.Option(3.0, "--duration-s", help="Simulated time (s)."),
         model: Path = typer.Option(None, "--model", help="Detector saved by rotorlab chatter train (default: the "
                                    "built-in coherent-residual rule)."),
+        allow_other_version: bool = typer.Option(False, "--allow-other-version",
+                                                 help="Use a model saved by another rotorlab version."),
     ):
         from rotorlab.machining.speed_regulation import regulate_closed_loop
 
@@ -342,7 +356,8 @@ def register(app: typer.Typer) -> None:
         if model is not None:
             from rotorlab.ml.model import ChatterModel
 
-            det = ChatterModel.load(model)
+            det = ChatterModel.load(model, allow_other_version=allow_other_version)
+            _print_model_notes(det.meta.get("notes", []))
         r = regulate_closed_loop(spec, speed_rpm, depth_mm * 1e-3, duration_s=duration_s, feed_ramp_s=feed_ramp_s,
                                  model=det)
         s = r.summary()
@@ -353,5 +368,7 @@ def register(app: typer.Typer) -> None:
                 r.save(stage / "regulation.nc")
                 write_summary(stage / "summary.json", s)
             echo_written(out)
+        else:
+            echo_written(None)
 
     app.add_typer(grp, name="chatter")

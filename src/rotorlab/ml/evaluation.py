@@ -36,7 +36,7 @@ from rotorlab.core.errors import ParameterError, message
 from rotorlab.core.result import Result, jsonable
 
 __all__ = ["wilson_interval", "blocked_folds", "ThresholdClassifier", "FeatureBoosting", "evaluate",
-           "EvaluationResult", "CLASSIFIERS"]
+           "score_on", "EvaluationResult", "CLASSIFIERS"]
 
 #: Classifier keys of :func:`evaluate` and their descriptions.
 CLASSIFIERS = {
@@ -334,6 +334,42 @@ def evaluate(train, independent=None, *, classifiers=("threshold_spread", "thres
     if independent is not None:
         summary["data"]["independent"] = _describe(independent)
     return EvaluationResult.from_parts(summary, preds, train, independent)
+
+
+def score_on(train, test, *, classifiers=("threshold_spread", "threshold_coherent", "boosting"),
+             random_state: int = 0, cnn_epochs: int = 20) -> dict[str, dict]:
+    """Fit each classifier on all of ``train`` and score it on ``test`` (no folds).
+
+    For a confirmation set seen once, after the classifiers were designed on :func:`evaluate`'s
+    folds and independent set (e.g. ``independent_points(200, random_state=2)``).
+
+    Parameters
+    ----------
+    train, test : xarray.Dataset
+        Data sets of :func:`rotorlab.ml.chatter_dataset.simulate_dataset` (images only if a CNN
+        is scored).
+    classifiers : sequence of str
+        Keys of :data:`CLASSIFIERS`.
+    random_state : int
+        Seed of the classifiers.
+    cnn_epochs : int
+        CNN training passes.
+
+    Returns
+    -------
+    dict
+        Per classifier, the scores of :func:`evaluate` (accuracies with 95 % Wilson intervals,
+        confusions, recalls) and ``data``: the test set's signal-class counts.
+    """
+    y = np.asarray(train["label"].values, int)
+    yt = np.asarray(test["label"].values, int)
+    out = {}
+    for name in classifiers:
+        clf, kind = _make(name, random_state, cnn_epochs)
+        clf.fit(_inputs(train, kind), y)
+        out[name] = _scores(yt, clf.predict(_inputs(test, kind)))
+    out["data"] = _describe(test)
+    return out
 
 
 def _describe(ds) -> dict:

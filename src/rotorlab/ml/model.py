@@ -75,6 +75,9 @@ def read_record(path, *, fs_hz: float | None = None, speed_rpm: float | None = N
     if not p.is_file():
         raise ParameterError(message("The signal file", "an existing file", str(p), "check the path."))
     ext = p.suffix.lower()
+    if ext not in (".npz", ".csv", ".wav"):
+        raise ParameterError(message("The signal file type", "one of .csv, .npz, .wav", ext or "(none)",
+                                     "convert the recording."))
     onset = None
     f_file = s_file = None
     try:
@@ -105,9 +108,8 @@ def read_record(path, *, fs_hz: float | None = None, speed_rpm: float | None = N
                 raise SignalError(message(f"The WAV file {p.name}", "two channels (x, y)",
                                           f"shape {d.shape}", "record both displacement channels."))
             x, y, f_file = d[:, 0], d[:, 1], float(rate)
-        else:
-            raise ParameterError(message("The signal file type", "one of .csv, .npz, .wav", ext or "(none)",
-                                         "convert the recording."))
+    except SignalError:
+        raise
     except (ValueError, OSError, zipfile.BadZipFile) as exc:
         raise SignalError(message(f"The signal file {p.name}", f"a readable {ext} file", str(exc).split("\n")[0],
                                   "check the file.")) from exc
@@ -350,7 +352,8 @@ class ChatterModel:
         -------
         dict
             ``windows`` (end time s, class, P(chatter)), ``alarm_s`` (or None), ``latency_s``
-            (or None), ``label_at_alarm``, ``notes``, ``compute_s_per_window``.
+            (or None; negative: the alarm came before the onset), ``false_alarm`` (alarm before
+            ``onset_s``), ``label_at_alarm``, ``notes``, ``compute_s_per_window`` (s, measured).
         """
         if not (np.isfinite(hop_s) and hop_s > 0) or int(confirm) != confirm or confirm < 1:
             raise ParameterError(message("The monitor settings", "hop_s > 0 (s) and confirm >= 1",
@@ -372,6 +375,7 @@ class ChatterModel:
                 alarm, lab_alarm = t_end, cl[k]
         per = (time.perf_counter() - c0) / max(len(wins), 1)
         lat = None if (alarm is None or onset_s is None) else alarm - float(onset_s)
-        return {"windows": wins, "alarm_s": alarm, "latency_s": lat, "label_at_alarm": lab_alarm,
+        return {"windows": wins, "alarm_s": alarm, "latency_s": lat, "false_alarm": lat is not None and lat < 0,
+                "label_at_alarm": lab_alarm,
                 "onset_s": onset_s, "window_s": n / fs, "hop_s": hop / fs, "confirm": int(confirm),
                 "notes": notes, "compute_s_per_window": per}
