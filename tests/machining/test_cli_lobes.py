@@ -273,3 +273,21 @@ def test_cli_tolerance_option_must_be_positive(tmp_path):
     res = runner.invoke(app, ["lobes", str(cfg), "--out", str(tmp_path / "out"), "--tolerance", "0"])
     assert res.exit_code == 2 and "tolerance" in res.output
     assert not (tmp_path / "out").exists()
+
+
+def test_fixed_resolution_step_method_writes_report_without_estimates(tmp_path):
+    # A step method at a fixed resolution has no error estimate: the report must still be
+    # written (regression: the boundary table multiplied a missing estimate). Reference: the
+    # analytic Tlusty-Tobias tangency points (first-order SD at m = 60 within 3 %).
+    pts = [_tangency([1.05], k) for k in (0, 1)]
+    speeds = np.concatenate([p[0] for p in pts])
+    b = np.concatenate([p[1] for p in pts])
+    cfg = _modal_cfg(tmp_path, "spectral", speeds)
+    res = runner.invoke(app, ["lobes", str(cfg), "--method", "semi1", "--resolution", "60",
+                              "--out", str(tmp_path / "out")])
+    assert res.exit_code == 0, res.output
+    assert "written to" in res.output
+    assert (tmp_path / "out" / "report.html").stat().st_size > 0
+    ds = _open(tmp_path / "out" / "lobes.nc")
+    o = np.argsort(speeds)
+    np.testing.assert_allclose(ds["critical_depth_m"].values[0], b[o], rtol=3e-2)

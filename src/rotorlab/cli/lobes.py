@@ -13,7 +13,14 @@ from pathlib import Path
 
 import typer
 
-from rotorlab.cli.common import check_out_dir, echo_summary, guarded, staged_output, write_summary
+from rotorlab.cli.common import (
+    check_out_dir,
+    echo_summary,
+    echo_written,
+    guarded,
+    staged_output,
+    write_summary,
+)
 from rotorlab.core import budget
 from rotorlab.core.interrupt import keeps_store
 
@@ -102,7 +109,8 @@ def _report(result, summary, spec, config, notes):
     plt.close(ax.figure)
     rows = [{"speed (rpm)": r["speed_rpm"], "depth (mm)": 1e3 * r["depth_m"], "type": r["type"],
              "direction": r["direction"], "chatter frequency (Hz)": r["chatter_frequency_hz"],
-             "error estimate (%)": 100 * r["error_estimate"]} for r in b["list"][:400]]
+             "error estimate (%)": (None if r.get("error_estimate") is None
+                                    else 100 * r["error_estimate"])} for r in b["list"][:400]]
     if rows:
         rep.section("Boundaries", "Every boundary in the depth range (first 400; all in lobes.csv).")
         rep.table(rows)
@@ -132,4 +140,5 @@ def register(app: typer.Typer) -> None:
         with budget.confirm_long(yes), keeps_store(out / "sweep_store", "lobe diagrams"):
             summary = _run(config, out, method, resolution, workers, tolerance, pocket_depth)
         echo_summary({"min_critical_depth_m": summary["min_critical_depth_m"],
-                      "process": summary["process"], "method": summary["method"], "out": str(out)})
+                      "process": summary["process"], "method": summary["method"]})
+        echo_written(out)
