@@ -102,6 +102,21 @@ def test_monitor_reports_latency_after_a_depth_step(app, model, tmp_path):
     assert "FALSE ALARM" in line and "detection latency" not in line
 
 
+def test_monitor_no_alarm_after_a_depth_step_into_a_stable_cut(app, model, tmp_path):
+    # Reference: 2158 rpm is inside the 2125-2192 rpm pocket stable at 4.4 mm (chosen and Floquet-checked by
+    # regulate_closed_loop), so 0.2 -> 3 mm is a stable cut; the step's decaying transient reads as chatter for
+    # one window length, which the default confirmation (one window + one hop) must not alarm on.
+    x, y = _record(2158.0, 0.2e-3, 3e-3, 2.5, 4.5, 7)
+    np.savez(tmp_path / "stable_step.npz", x=x, y=y, fs_hz=2000.0, speed_rpm=2158.0, onset_s=2.5)
+    res = runner.invoke(app, ["chatter", "monitor", str(model), str(tmp_path / "stable_step.npz"), "--start-s", "1.5"])
+    assert res.exit_code == 0, res.output
+    assert "no chatter alarm" in res.stdout
+    res = runner.invoke(app, ["chatter", "monitor", str(model), str(tmp_path / "stable_step.npz"), "--start-s", "1.5",
+                              "--confirm", "2"])
+    alarm = [ln for ln in res.stdout.splitlines() if ln.startswith("ALARM")]
+    assert alarm and float(alarm[0].split()[2]) < 3.5  # the transient alone alarms with a short confirmation
+
+
 def test_train_and_predict_end_with_what_they_wrote(app, model, tmp_path):
     # train lists the model file (its real size on disk); predict writes nothing and says so
     res = runner.invoke(app, ["chatter", "train", "--model", str(tmp_path / "m.zip"), "--quick"])

@@ -439,10 +439,12 @@ def _cnn(rows, rep, out, summary, quick):
 
 
 def _monitor(rows, rep, out, summary, train, quick):
-    """Streaming detection latency: depth steps from stable into chatter, a saved model, sliding windows."""
+    """Streaming detection latency: depth steps from stable into chatter -- and, as controls, into
+    stable cuts (a step leaves a decaying transient) -- with a saved model and sliding windows."""
     import matplotlib.pyplot as plt
 
     from rotorlab.machining.milling_sim import MillingRun
+    from rotorlab.ml.features import signal_class
     from rotorlab.ml.model import ChatterModel
     from rotorlab.signal.stft import add_noise
 
@@ -451,45 +453,56 @@ def _monitor(rows, rep, out, summary, train, quick):
     model = ChatterModel.load(out / "chapter9_chatter_model.zip")
     rng = np.random.default_rng(3)
     cases = [(2225.0, 3e-3), (2400.0, 3e-3), (1950.0, 2e-3)] + ([] if quick else [(2500.0, 2e-3), (1700.0, 3e-3)])
+    cases += [(2158.0, 3e-3), (2225.0, 0.25e-3)] + ([] if quick else [(2150.0, 2e-3), (1800.0, 0.25e-3)])
     onset, res = 2.5, []
-    fig, axes = plt.subplots(len(cases), 1, figsize=(8, 1.8 * len(cases)), sharex=True)
+    fig, axes = plt.subplots(len(cases), 1, figsize=(8, 1.5 * len(cases)), sharex=True)
     for ax, (n, w) in zip(np.atleast_1d(axes), cases, strict=True):
         run = MillingRun(_spec(), n, 4.5)
         run.advance(onset, n, 0.2e-3)  # below the lobe minimum (0.26 mm): stable
         run.advance(2.0, n, w)
         t, x, y = run.arrays()
         tt = np.arange(0, t[-1], 1 / 2000.0)
-        xm, ym = add_noise(np.interp(tt, t, x), 20.0, rng), add_noise(np.interp(tt, t, y), 20.0, rng)
-        m = model.monitor(xm, ym, 2000.0, n, hop_s=0.1, confirm=2, onset_s=onset, start_s=1.5)
-        res.append({"speed_rpm": n, "depth_m": w, "alarm_s": m["alarm_s"], "latency_s": m["latency_s"],
+        xc, yc = np.interp(tt, t, x), np.interp(tt, t, y)
+        truth = signal_class(xc[-2000:], yc[-2000:], 2000.0, n)["label"]  # what the clean end of the cut shows
+        xm, ym = add_noise(xc, 20.0, rng), add_noise(yc, 20.0, rng)
+        m = model.monitor(xm, ym, 2000.0, n, hop_s=0.1, onset_s=onset, start_s=1.5)  # default confirm
+        m2 = model.monitor(xm, ym, 2000.0, n, hop_s=0.1, confirm=2, onset_s=onset, start_s=1.5)
+        res.append({"speed_rpm": n, "depth_m": w, "clean_class_end": truth, "chatter": truth != "stable",
+                    "confirm": m["confirm"], "alarm_s": m["alarm_s"], "latency_s": m["latency_s"],
                     "label": m["label_at_alarm"], "false_alarm": m["alarm_s"] is not None and m["alarm_s"] < onset,
-                    "ms_per_window": 1e3 * m["compute_s_per_window"]})
+                    "alarm_s_confirm_2": m2["alarm_s"], "ms_per_window": 1e3 * m["compute_s_per_window"]})
         ax.plot(tt, 1e6 * xm, lw=0.3)
         ax.axvline(onset, color="k", ls="--", lw=0.8)
         if m["alarm_s"] is not None:
             ax.axvline(m["alarm_s"], color="tab:red", lw=1.0)
         ax.set_ylabel("x (um)", fontsize=7)
         alarm = "none" if m["alarm_s"] is None else f"{m['alarm_s']:.2f} s"
-        ax.set_title(f"{n:.0f} rpm: 0.2 -> {1e3 * w:g} mm at {onset} s; alarm {alarm}", fontsize=8)
+        ax.set_title(f"{n:.0f} rpm: 0.2 -> {1e3 * w:g} mm at {onset} s (end: {truth}); alarm {alarm}", fontsize=8)
     np.atleast_1d(axes)[-1].set_xlabel("time (s)")
-    rep.figure(fig, "Streaming monitor (saved model, 1 s windows every 0.1 s, 2 in a row): depth steps from "
-               "0.2 mm (stable) into chatter at 2.5 s, 20 dB noise, monitoring from 1.5 s (after the entry transient); "
-               "dashed: onset, red: alarm.",
+    rep.figure(fig, f"Streaming monitor (saved model, 1 s windows every 0.1 s, {res[0]['confirm']} in a row): depth "
+               "steps from 0.2 mm (stable) at 2.5 s into chatter and, as controls, into stable cuts; 20 dB noise, "
+               "monitoring from 1.5 s (after the entry transient); dashed: step, red: alarm.",
                save_to=out / "chapter9_monitor.png")
     plt.close(fig)
-    lat = [r["latency_s"] for r in res if r["latency_s"] is not None and not r["false_alarm"]]
-    missed = sum(r["alarm_s"] is None for r in res)
-    false = sum(r["false_alarm"] for r in res)
+    ch = [r for r in res if r["chatter"]]
+    st = [r for r in res if not r["chatter"]]
+    lat = [r["latency_s"] for r in ch if r["latency_s"] is not None and not r["false_alarm"]]
+    missed = sum(r["alarm_s"] is None for r in ch)
+    false = sum(r["false_alarm"] for r in res) + sum(r["alarm_s"] is not None for r in st)
+    false2 = sum(r["alarm_s_confirm_2"] is not None for r in st)
     summary["monitor"] = res
     rows.append(ValidationRow(
-        "Section 9.7 (online detection)", "streaming monitor: detection latency after a depth step into chatter (s)",
+        "Section 9.7 (online detection)", "streaming monitor: detection latency after a depth step into chatter (s); "
+        "false alarms after steps into stable cuts",
         "online detection (no latency stated)",
         f"latency median {np.median(lat) if lat else float('nan'):.2f} s, max {max(lat) if lat else float('nan'):.2f} s "
-        f"over {len(lat)} steps; missed {missed}, false alarms before the onset {false}; "
-        f"{np.mean([r['ms_per_window'] for r in res]):.1f} ms per window",
-        "every step detected, no false alarm", "agrees" if (missed == 0 and false == 0) else "differs",
-        "Latency = time of the second consecutive chatter window minus the step; it includes the growth of the "
-        "chatter from the noise level and the 1 s window filling with the new motion."))
+        f"over {len(lat)} steps into chatter ({res[0]['confirm']} windows in a row); missed {missed}; false alarms "
+        f"{false} (steps into stable cuts: {len(st)}); with 2 windows in a row: {false2} of {len(st)} stable steps "
+        f"alarm; {np.mean([r['ms_per_window'] for r in res]):.1f} ms per window",
+        "every step into chatter detected, no false alarm", "agrees" if (missed == 0 and false == 0) else "differs",
+        "Latency = end of the confirming window minus the step. A step leaves a decaying transient that reads as "
+        "chatter in every 1 s window containing it, so the alarm needs one window + one hop of chatter windows; "
+        "the latency is therefore about 1.1 s. Ground truth: the class of the clean last second."))
 
 
 def _regulation(rows, rep, out, summary, quick):

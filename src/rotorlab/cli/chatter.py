@@ -294,7 +294,9 @@ def register(app: typer.Typer) -> None:
         fs_hz: float = typer.Option(None, "--fs-hz", help="Sampling rate (Hz) if the file has none."),
         speed_rpm: float = typer.Option(None, "--speed-rpm", help="Spindle speed (rpm) if the file has none."),
         hop_s: float = typer.Option(0.1, "--hop-s", help="Window step (s)."),
-        confirm: int = typer.Option(2, "--confirm", help="Consecutive chatter windows for the alarm."),
+        confirm: int = typer.Option(None, "--confirm", help="Consecutive chatter windows for the alarm (default: "
+                                    "one window + one hop, e.g. 11 for 1 s windows every 0.1 s; a depth step into "
+                                    "a stable cut reads as chatter for one window length)."),
         onset_s: float = typer.Option(None, "--onset-s", help="Known chatter onset (s) for the latency."),
         start_s: float = typer.Option(0.0, "--start-s", help="Warm-up (s): no alarm from windows ending earlier "
                                       "(the tool's entry into the cut is a decaying transient)."),

@@ -326,9 +326,16 @@ class ChatterModel:
         return {"label": cl[k], "chatter": k > 0, "probabilities": dict(zip(cl, proba.tolist(), strict=True)),
                 "features": f, "window_s": float(self.meta["input"]["window_s"]), "notes": notes}
 
-    def monitor(self, x, y, fs_hz: float, speed_rpm: float, *, hop_s: float = 0.1, confirm: int = 2,
+    def monitor(self, x, y, fs_hz: float, speed_rpm: float, *, hop_s: float = 0.1, confirm: int | None = None,
                 onset_s: float | None = None, start_s: float = 0.0) -> dict[str, Any]:
         """Classify sliding windows; the alarm is the end of the first ``confirm`` chatter windows in a row.
+
+        Any change of the cut (a depth step, the entry into the material) leaves a decaying
+        non-synchronous transient that reads as chatter in every window containing it, i.e. for
+        one window length after the change. The default ``confirm`` therefore spans one window
+        plus one hop, so that only chatter that persists after the change raises the alarm
+        (measured: a depth step into a stable cut alarms at 0.2-0.3 s with ``confirm=2``, and
+        never with the default; the latency into chatter is then about ``window_s + hop_s``).
 
         Parameters
         ----------
@@ -340,8 +347,8 @@ class ChatterModel:
             Spindle speed (rpm).
         hop_s : float
             Window step (s).
-        confirm : int
-            Consecutive chatter windows needed for the alarm.
+        confirm : int, optional
+            Consecutive chatter windows needed for the alarm (default: ``ceil(window_s / hop_s) + 1``).
         onset_s : float, optional
             Known chatter onset (s from the record start): the latency is ``alarm - onset``.
         start_s : float
@@ -355,7 +362,9 @@ class ChatterModel:
             (or None; negative: the alarm came before the onset), ``false_alarm`` (alarm before
             ``onset_s``), ``label_at_alarm``, ``notes``, ``compute_s_per_window`` (s, measured).
         """
-        if not (np.isfinite(hop_s) and hop_s > 0) or int(confirm) != confirm or confirm < 1:
+        if confirm is None and np.isfinite(hop_s) and hop_s > 0:
+            confirm = int(np.ceil(float(self.meta["input"]["window_s"]) / hop_s - 1e-9)) + 1
+        if not (np.isfinite(hop_s) and hop_s > 0) or confirm is None or int(confirm) != confirm or confirm < 1:
             raise ParameterError(message("The monitor settings", "hop_s > 0 (s) and confirm >= 1",
                                          (hop_s, confirm), "use hop_s = 0.1, confirm = 2."))
         x, y, notes = self._prepare(x, y, fs_hz, speed_rpm)
