@@ -54,6 +54,7 @@ nav:
   - Getting started: getting-started.md
   - Tutorials:
       - Modal analysis and Campbell diagram: tutorials/modal.md
+      - Steady unbalance response: tutorials/unbalance.md
       - Run-up simulation: tutorials/runup.md
       - Parameter sweeps: tutorials/sweep.md
       - Stability lobes: tutorials/lobes.md
