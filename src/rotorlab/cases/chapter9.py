@@ -421,7 +421,7 @@ def _cnn(rows, rep, out, summary, quick):
         "; ".join(f"{n}: {_ci(fr[n])}" for n in ("threshold_spread", "threshold_coherent", "boosting"))
         + f"; boosting 3 classes {_ci(fr['boosting'], '3')}, period-two recall "
         f"{_num(fr['boosting']['recall']['period_two']['value'])} (n={fr['boosting']['recall']['period_two']['n']})",
-        ">= 98 %", "agrees" if fr["boosting"]["binary_accuracy"] >= 0.98 else "differs",
+        ">= 98 %", "qualitative" if quick else ("agrees" if fr["boosting"]["binary_accuracy"] >= 0.98 else "differs"),
         "Model selection: the two-stage boosting (and its feature set) was chosen while looking at the blocked folds "
         "and the seed-1 independent set above, so those numbers are optimistic for it; this set (other seed, other "
         "structures) was not used for any choice."))
