@@ -207,3 +207,15 @@ def test_regulate_prints_pocket_margin_and_why(app, tmp_path):
     assert abs(mu[0]) < 1.0
     r = RegulationRunResult.load(out / "regulation.nc")
     assert r.data["spindle_rpm"].values[-1] == pytest.approx(s["final_speed_rpm"])
+
+
+def test_regulate_with_a_saved_model(app, model, tmp_path):
+    # Reference: the saved model's 1 s window is longer than the loop's default 0.5 s; the loop must use it
+    # (it used to stop with "at least one window of the model"). 2225 rpm / 4 mm chatters (|mu| > 1.1).
+    out = tmp_path / "regm"
+    res = runner.invoke(app, ["chatter", "regulate", "--speed-rpm", "2225", "--depth-mm", "4", "--model", str(model),
+                              "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    s = json.loads((out / "summary.json").read_text())
+    assert s["detector"] == "ChatterModel" and s["detected"] and s["signal_class_end"] == "stable"
+    assert s["events"][0]["t_s"] >= 1.1 - 1e-9  # the first model window starts after the entry transient

@@ -356,7 +356,8 @@ def regulate_closed_loop(spec: MillingSpec | None, speed_rpm: float, depth_m: fl
     fs_meas_hz : float
         Measurement rate (Hz).
     model : ChatterModel, optional
-        Trained detector.
+        Trained detector. Its window length replaces ``window_s`` when longer, and ``start_s``
+        moves by the same amount (the first window still starts after the entry transient).
     seed : int
         Noise seed.
     **choose_kw
@@ -370,6 +371,10 @@ def regulate_closed_loop(spec: MillingSpec | None, speed_rpm: float, depth_m: fl
     from rotorlab.ml.features import signal_class
 
     spec = MillingSpec() if spec is None else spec
+    if model is not None:  # the model classifies its own window length; the first one must follow the entry
+        w_m = float(model.meta["input"]["window_s"])
+        start_s = max(start_s, start_s - window_s + w_m)
+        window_s = max(window_s, w_m)
     if not (0 < chunk_s <= window_s <= start_s < duration_s) or int(confirm) != confirm or confirm < 1:
         raise ParameterError(message("The regulation timing", "0 < chunk_s <= window_s <= start_s < duration_s, "
                                      "confirm >= 1", (chunk_s, window_s, start_s, duration_s, confirm),
