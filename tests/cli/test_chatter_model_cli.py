@@ -182,6 +182,11 @@ def test_other_version_allowed_with_a_note(app, model, tmp_path):
     res = runner.invoke(app, ["chatter", "predict", str(m2), str(tmp_path / "s.npz"), "--allow-other-version"])
     assert res.exit_code == 0, res.output
     assert "trained with rotorlab 0.0.1" in res.stderr
+    # a speed outside the training grid (quick grid: 1500-2732 rpm) is classified with a note
+    x, y = _record(3000.0, 0.2e-3, 0.2e-3, 1.0, 2.0, 8)
+    np.savez(tmp_path / "fast.npz", x=x, y=y, fs_hz=2000.0, speed_rpm=3000.0)
+    res = runner.invoke(app, ["chatter", "predict", str(model), str(tmp_path / "fast.npz")])
+    assert res.exit_code == 0 and "outside the training range 1500-2732 rpm" in res.stderr
 
 
 def test_old_form_still_runs_the_study(app):

@@ -280,6 +280,10 @@ class ChatterModel:
         fs_m = float(self.meta["input"]["fs_hz"])
         x, y, _ = check_record(x, y, fs_hz, speed_rpm, int(self.meta["input"]["n_teeth"]), "The signal")
         notes = list(self.meta.get("notes", []))
+        lo, hi = self.meta.get("training", {}).get("speed_range_rpm", (speed_rpm, speed_rpm))
+        if not lo <= speed_rpm <= hi:
+            notes.append(f"spindle speed {speed_rpm:g} rpm is outside the training range {lo:.0f}-{hi:.0f} rpm: "
+                         "the classification is an extrapolation")
         if abs(fs_hz - fs_m) > 1e-9 * fs_m:
             from fractions import Fraction
 
