@@ -10,7 +10,10 @@ Needs ROSS and rotorlab in one environment (ROSS stays out of rotorlab's venv)::
 The rotor: a steel shaft of ``n_el`` elements (1.5 m, 50 mm), two disks, two anisotropic
 bearings (1e6 / 8e5 N/m, damped), built in ROSS, saved with ``Rotor.save`` and read by
 ``rotorlab.rotor.ross_io.read_ross`` (identical matrices). Timings are the best of
-3 runs in this process (1 for ROSS's Campbell, which takes tens of seconds); the ratio is ROSS time / rotorlab time (> 1: rotorlab faster).
+3 runs in this process (1 for ROSS's Campbell, which takes seconds, on a fresh ROSS rotor
+warmed up at two other speeds: ROSS caches the modes of every speed it has solved, so a
+warm-up at the timed speeds would time cache hits); the ratio is ROSS time / rotorlab time
+(> 1: rotorlab faster). ``--repeat-campbell N`` gives N Campbell rows per rotor.
 Agreement is the largest relative difference of the damped frequencies (Campbell) and of the
 complex response (unbalance).
 """
@@ -54,6 +57,10 @@ def ross_rotor(n_el: int):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--campbell-only", action="store_true", help="skip the unbalance rows")
+    ap.add_argument("--repeat-campbell", type=int, default=1,
+                    help="Campbell rows per rotor (each: a fresh ROSS rotor, one ROSS run, "
+                         "best of 3 rotorlab runs)")
     args = ap.parse_args(argv)
     import ross  # noqa: F401  (fail early without ROSS)
 
@@ -74,15 +81,21 @@ def main(argv=None) -> int:
         n_speeds = 21
         speeds = np.linspace(0.0, 2 * np.pi * 60.0, n_speeds)
         nf = 6
-        campbell(model, speeds[:2] / (2 * np.pi), n_whirls=nf)  # warm-up (imports)
-        rr.run_campbell(speeds[:2], frequencies=nf)                 # and ROSS's first call
-        t_ross, camp = best(lambda: rr.run_campbell(speeds, frequencies=nf), 1)  # slow
-        t_ours, res = best(lambda: campbell(model, speeds / (2 * np.pi), n_whirls=nf), repeat)
-        f = res.data["freq_hz"].values
-        wd = np.asarray(camp.wd) / (2 * np.pi)
-        err = max(np.min(np.abs(wd[k] - f[k, m])) / f[k, m]
-                  for k in range(n_speeds) for m in range(nf) if f[k, m] > 1.0)
-        rows.append(("campbell", n_el, model.n_dof, n_speeds, t_ross, t_ours, err))
+        warm = np.array([1.0, 2.0])  # rad/s, not among the timed speeds: ROSS caches the
+        campbell(model, warm / (2 * np.pi), n_whirls=nf)  # modes of every speed it solved
+        for _ in range(args.repeat_campbell):  # ROSS and rotorlab alternate (same load)
+            rr = ross_rotor(n_el)  # a fresh ROSS rotor: its per-speed mode cache is empty
+            rr.run_campbell(warm, frequencies=nf)  # ROSS's first call (imports, numba)
+            t_ross, camp = best(lambda: rr.run_campbell(speeds, frequencies=nf), 1)
+            t_ours, res = best(lambda: campbell(model, speeds / (2 * np.pi), n_whirls=nf),
+                               repeat)
+            f = res.data["freq_hz"].values
+            wd = np.asarray(camp.wd) / (2 * np.pi)
+            err = max(np.min(np.abs(wd[k] - f[k, m])) / f[k, m]
+                      for k in range(n_speeds) for m in range(nf) if f[k, m] > 1.0)
+            rows.append(("campbell", n_el, model.n_dof, n_speeds, t_ross, t_ours, err))
+        if args.campbell_only:
+            continue
 
         us = np.linspace(2 * np.pi * 1.0, 2 * np.pi * 150.0, 301 if not args.quick else 101)
         n1, n2 = n_el // 3, 2 * n_el // 3

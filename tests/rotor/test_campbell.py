@@ -147,3 +147,28 @@ def test_n_modes_is_a_deprecated_alias_of_n_whirls():
     np.testing.assert_array_equal(old.data["freq_hz"].values, new.data["freq_hz"].values)
     with pytest.raises(ParameterError, match="given once"):
         campbell(model, [0, 10], n_whirls=2, n_modes=2)
+
+
+@pytest.mark.parametrize("iso, speed_hz", [(False, 30.0), (False, 0.0), (True, 0.0)])
+def test_krylov_eigen_path_equals_dense_solver(iso, speed_hz):
+    """The shift-invert block Krylov path of large models (``modal._eig_krylov``) against
+    LAPACK's dense eigensolver of the full state matrix (reference: the second method), 1e-8;
+    the isotropic rotor at standstill (double eigenvalues) is handed to the dense solver."""
+    from rotorlab.rotor import modal
+
+    kyy, c1, c2 = (1e6, 200, 100) if iso else (8e5, 150, 80)
+    spec = RotorSpec(material={"rho": RHO, "E": E, "nu": NU},
+                     shaft=[{"length": 1.5, "diameter": 0.05, "n_elements": 24}],
+                     disks=[{"name": "d1", "position": 0.5, "mass": 32.6, "ip": 0.33, "id": 0.18}],
+                     bearings=[{"name": "b1", "position": 0.0, "kxx": 1e6, "kyy": kyy, "cxx": 200, "cyy": c1},
+                               {"name": "b2", "position": 1.5, "kxx": 1e6, "kyy": kyy, "cxx": 100, "cyy": c2}])
+    model = build_fe_model(spec)
+    assert 2 * model.n_dof >= modal.ARNOLDI_MIN_STATES
+    om = 2 * np.pi * speed_hz
+    lam, vecs = damped_modes(model, om, 10)
+    lam_all = np.linalg.eigvals(modal.state_matrix(model, om))
+    ref = lam_all[lam_all.imag > 1e-6]
+    ref = ref[np.argsort(np.abs(ref))][:10]
+    assert lam == pytest.approx(ref, rel=1e-8)
+    kry = modal._eig_krylov(model, om, 10, None)
+    assert (kry is None) == iso  # repeated eigenvalues -> dense solver

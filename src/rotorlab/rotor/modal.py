@@ -297,57 +297,147 @@ def damped_modes(model: LinearRotorModel, omega: float = 0.0, n_modes: int | Non
     return lam_all[keep], vecs
 
 
-#: State sizes from which a few lowest modes are found by shift-invert Arnoldi.
-ARNOLDI_MIN_STATES = 160
+#: State sizes from which a few lowest modes are found by shift-invert Krylov iteration
+#: (below it LAPACK's dense solver is faster; measured on 52- and 124-DOF rotors).
+ARNOLDI_MIN_STATES = 80
+
+#: Relative residual ``||T x - mu x|| / |mu|`` at which a Ritz pair counts as converged.
+KRYLOV_RTOL = 1e-12
+
+#: Relative distance below which two wanted eigenvalues count as repeated: the Krylov
+#: iteration resolves such clusters poorly (an isotropic rotor at standstill, a free-free
+#: shaft's rigid-body modes), so those speeds go to the dense solver.
+KRYLOV_CLUSTER = 1e-6
+
+#: Krylov vectors beyond the ``2 n_modes + 8`` returned ones before the first convergence test.
+KRYLOV_EXTRA = 32
+
+
+def _shift(model: LinearRotorModel, K: np.ndarray) -> float:
+    """The small negative real shift of the shift-invert iteration (1/s)."""
+    dm = np.diag(model.M)
+    scale = float(np.sqrt(np.max(np.abs(np.diag(K)) / np.where(dm > 0, dm, np.inf))) + 1.0)
+    return -1e-3 * scale
 
 
 def _eig_lowest(model: LinearRotorModel, omega: float, n_modes: int | None,
                 start: tuple | None = None):
     """Eigenvalues/vectors of the state matrix at ``omega``: all (dense LAPACK), or, for large
-    models and few modes, the ``2 n_modes + 8`` of lowest ``|lambda|`` by shift-invert
-    Arnoldi (ARPACK, tolerance 0 = machine precision; Lehoucq, Sorensen & Yang 1998) around a
-    small negative real shift ``sigma``. The shift-inverted state operator is applied through
-    the n x n quadratic pencil: ``(A - sigma I)^-1 [a; b] = [x; a + sigma x]`` with
-    ``(K + sigma D + sigma^2 M) x = -(M b + (D + sigma M) a)``, ``D = C - Omega G``
-    (one real LU per speed). The dense solver is the fallback."""
+    models and few modes, the ``2 n_modes + 8`` of lowest ``|lambda|`` by a shift-invert
+    Krylov iteration around a small negative real shift ``sigma``
+    (:func:`_eig_krylov`). The dense solver is the fallback."""
     n = model.n_dof
     m = 2 * n
-    if n_modes is None or m < ARNOLDI_MIN_STATES or 2 * n_modes + 8 > m // 3:
+    if n_modes is None or m < ARNOLDI_MIN_STATES or 2 * (2 * n_modes + 8) >= m:
         return np.linalg.eig(state_matrix(model, omega))
-    from scipy.sparse.linalg import ArpackError, ArpackNoConvergence, LinearOperator, eigs
+    out = _eig_krylov(model, omega, n_modes, start)
+    return out if out is not None else np.linalg.eig(state_matrix(model, omega))
 
+
+def _qr2(Z: np.ndarray, V: np.ndarray, tiny: float, rng) -> tuple[np.ndarray, np.ndarray]:
+    """QR of two row vectors orthogonal to the rows of ``V``: ``Z^T = Q^T R`` by Gram-Schmidt
+    (repeated once), ``Q`` (2, m) orthonormal rows, ``R`` (2, 2) upper triangular. A direction
+    of norm <= ``tiny`` (deflation: an invariant subspace) gets ``R[c, c] = 0`` and a fresh
+    random row orthogonal to ``V`` and the other row."""
+    m = Z.shape[1]
+    Q = np.zeros((2, m))
+    R = np.zeros((2, 2))
+    for c in (0, 1):
+        z = Z[c].copy()
+        for _ in range(2):
+            h = Q[:c] @ z
+            z -= h @ Q[:c]
+            R[:c, c] += h
+        nz = float(np.sqrt(z @ z))
+        if nz > tiny:
+            R[c, c] = nz
+            Q[c] = z / nz
+            continue
+        f = rng.standard_normal(m)
+        for _ in range(2):
+            f -= (V @ f) @ V + (Q[:c] @ f) @ Q[:c]
+        Q[c] = f / np.linalg.norm(f)
+    return Q, R
+
+
+def _eig_krylov(model: LinearRotorModel, omega: float, n_modes: int, start: tuple | None):
+    """Lowest-``|lambda|`` eigenpairs by Arnoldi on the explicit shift-inverted operator.
+
+    ``T = (A - sigma I)^-1`` is formed once per speed through the n x n quadratic pencil:
+    ``T [a; b] = [x; a + sigma x]`` with ``x = -Q^-1 (E a + M b)``, ``Q = K + sigma D +
+    sigma^2 M``, ``E = D + sigma M``, ``D = C - Omega G`` (one real solve with 2n right-hand
+    sides). A block Arnoldi basis (block size 2, so the double eigenvalues of an isotropic
+    rotor are found; classical Gram-Schmidt twice) grows by 16 vectors until the
+    wanted Ritz pairs (the lowest ``|lambda|`` up to the ``n_modes``-th oscillatory one, and
+    their conjugates) have relative residuals below :data:`KRYLOV_RTOL` (Saad 2011,
+    *Numerical methods for large eigenvalue problems*, ch. 6). Started from the previous
+    speed's modes (``start``) plus a seeded random part. Returns None when it does not
+    converge within ``2 n`` vectors, ``Q`` is singular or wanted eigenvalues are (nearly)
+    repeated (:data:`KRYLOV_CLUSTER`); the caller then solves densely.
+    """
+    n = model.n_dof
+    m = 2 * n
     K, C = speed_matrices(model, omega)
     M = model.M
     D = C - omega * model.G
-    dm = np.diag(M)
-    scale = float(np.sqrt(np.max(np.abs(np.diag(K)) / np.where(dm > 0, dm, np.inf))) + 1.0)
-    sig = -1e-3 * scale
-    Q = K + sig * D + sig * sig * M
-    E = D + sig * M
+    sig = _shift(model, K)
     try:
-        lu = sla.lu_factor(Q, check_finite=False)
+        X = -sla.solve(K + sig * D + sig * sig * M, np.hstack([D + sig * M, M]),
+                       check_finite=False)
     except (ValueError, np.linalg.LinAlgError):
-        return np.linalg.eig(state_matrix(model, omega))
-
-    def op(v):
-        a, b = v[:n], v[n:]
-        x = -sla.lu_solve(lu, M @ b + E @ a, check_finite=False)
-        return np.concatenate([x, a + sig * x])
-
-    k = 2 * n_modes + 8
-    v0 = None
+        return None
+    if not np.all(np.isfinite(X)):
+        return None
+    T = np.empty((m, m))
+    T[:n] = X
+    T[n:] = sig * X
+    T[n:, :n] += np.eye(n)
+    rng = np.random.default_rng(12345)  # reproducible start
+    V0 = rng.standard_normal((2, m))
     if start is not None:  # the previous speed's modes span nearly the wanted subspace
         lam0, vec0 = start
-        v0 = np.real(np.concatenate([vec0.sum(axis=1), (vec0 * lam0[None, :]).sum(axis=1)
-                                     / max(float(np.max(np.abs(lam0))), 1.0)]))
-        if not np.all(np.isfinite(v0)) or not np.any(v0):
-            v0 = None
-    try:
-        lam, X = eigs(LinearOperator((m, m), matvec=op, dtype=float), k=k, which="LM", tol=0.0,
-                      v0=v0)
-    except (ArpackNoConvergence, ArpackError, RuntimeError, ValueError):
-        return np.linalg.eig(state_matrix(model, omega))
-    return sig + 1.0 / lam, X
+        w = np.concatenate([vec0.sum(axis=1), (vec0 * lam0[None, :]).sum(axis=1)
+                            / max(float(np.max(np.abs(lam0))), 1.0)])
+        for r, part in enumerate((w.real, w.imag)):
+            if np.all(np.isfinite(part)) and np.any(part):
+                V0[r] = part / np.linalg.norm(part) + 0.1 * V0[r] / np.linalg.norm(V0[r])
+    k = 2 * n_modes + 8
+    pmax = m - m % 2
+    V = np.zeros((pmax + 2, m))  # basis vectors as rows
+    W = np.zeros((pmax, m))      # T applied to them
+    V[:2] = np.linalg.qr(V0.T)[0].T
+    j = 0
+    B = np.zeros((2, 2))  # T V_p = V_p H_p + [v_p, v_p+1] B E_p^T
+    p = min(k + KRYLOV_EXTRA + (k + KRYLOV_EXTRA) % 2, pmax)
+    while True:
+        while j < p:  # block Arnoldi, block size 2 (finds double eigenvalues)
+            Wb = V[j:j + 2] @ T.T
+            W[j:j + 2] = Wb
+            Vj = V[:j + 2]
+            for _ in range(2):  # classical Gram-Schmidt, twice
+                Wb = Wb - (Wb @ Vj.T) @ Vj
+            q, B = _qr2(Wb, Vj, 1e-13 * float(np.max(np.abs(W[j:j + 2]))), rng)
+            V[j + 2:j + 4] = q
+            j += 2
+        Vp = V[:p]
+        mu, Y = np.linalg.eig(Vp @ W[:p].T)
+        lam = sig + 1.0 / mu
+        order = np.argsort(np.abs(lam), kind="stable")
+        scale = max(float(np.max(np.abs(lam))), 1.0)
+        osc = np.flatnonzero(lam[order].imag > 1e-9 * scale)
+        if len(osc) >= n_modes and int(osc[n_modes - 1]) + 2 < p:
+            want = order[:int(osc[n_modes - 1]) + 2]
+            res = np.linalg.norm(B @ Y[p - 2:, want], axis=0) / np.abs(mu[want])
+            if np.all(res < KRYLOV_RTOL):
+                lw = lam[want][lam[want].imag >= 0]  # conjugates share the real part
+                dist = np.abs(lw[:, None] - lw[None, :]) + np.diag(np.full(len(lw), np.inf))
+                if np.any(dist <= KRYLOV_CLUSTER * np.abs(lw)[:, None]):
+                    return None  # (nearly) repeated eigenvalues: solved densely
+                keep = order[:min(k, p)]
+                return lam[keep], Vp.T @ Y[:, keep]
+        if p >= pmax:
+            return None
+        p = min(p + 16, pmax)
 
 
 def damping_ratio(lam: np.ndarray) -> np.ndarray:
