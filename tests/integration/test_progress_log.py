@@ -36,7 +36,7 @@ def test_reproduce_logs_every_chapter_and_stage_with_elapsed_time(tmp_path, monk
     assert res.exit_code == 0, res.output
     log = (out / "reproduce.log").read_text(encoding="utf-8").splitlines()
     assert [ln.split(" ", 1)[1] for ln in log[:3]] == [
-        "[reproduce] chapter3 ...", "fake: simulations ...", "fake: simulations done in 0.0 s"]
+        "[reproduce] chapter3 ... (fresh)", "fake: simulations ...", "fake: simulations done in 0.0 s"]
     assert log[3].endswith("s") and "[reproduce] chapter3 done in" in log[3]
     assert "fake: simulations done in" in res.output  # the same lines on stderr
     # the handlers are gone after the command: nothing printed by later library calls
