@@ -78,7 +78,7 @@ def _fe_part(rows, report, outdir: Path, quick: bool) -> dict:
     fig, ax = plt.subplots(figsize=(7, 4.5))
     camp.plot(ax=ax)
     report.figure(fig, "Campbell diagram of the FE rotor, 0–60 Hz (forward/backward whirl, 1X).",
-                  save_to=outdir / "campbell.png")
+                  save_to=outdir / "campbell.png", interactive=True)
     c1 = float(crit[0]) if crit.size else float("nan")
     c2 = float(crit[1]) if crit.size > 1 else float("nan")
     th_text = thesis_value("chapter3.first_two_modes_text")
@@ -186,7 +186,7 @@ def _dmsdm_part(rows, report, outdir: Path, quick: bool, fe_info: dict) -> dict:
     axes[1].set_xlabel("frequency (Hz)")
     axes[0].legend(fontsize=7)
     report.figure(fig, "Figure 3.4 counterpart: FRFs of the FE and the tuned DMSDM, force at "
-                  "disk 1, response at disks 1 and 2 (vertical).", save_to=outdir / "frf_fe_dmsdm.png")
+                  "disk 1, response at disks 1 and 2 (vertical).", save_to=outdir / "frf_fe_dmsdm.png", interactive=True)
     return {"dmsdm_spec": tuned, "f_dmsdm": f_t, "f_dmsdm_untuned": f0, "mac": tuning.mac}
 
 
@@ -300,7 +300,7 @@ def _runup_part(rows, report, outdir: Path, quick: bool, dm_info: dict, critical
     axes[1].set_xlabel("time (s)")
     report.figure(fig, "Figure 3.7 counterpart: horizontal and vertical run-up responses at disk 1, "
                   "healthy vs 40 % crack, ball bearing; dotted lines bound region II.",
-                  save_to=outdir / "runup_responses.png")
+                  save_to=outdir / "runup_responses.png", interactive=True)
     fig, axes = plt.subplots(2, 3, figsize=(13, 6.5), sharex=True, sharey=True)
     for i, bb in enumerate(("linear", "ball")):
         for j, depth in enumerate((0, 10, 40)):
@@ -309,7 +309,7 @@ def _runup_part(rows, report, outdir: Path, quick: bool, dm_info: dict, critical
             axes[i, j].set_title(f"{bb} bearing, crack {depth} %", fontsize=9)
     report.figure(fig, "Figures 3.8/3.9 counterpart: spectrograms of the vertical response at "
                   "disk 1 during the run-up; order lines 1X–3X dashed.",
-                  save_to=outdir / "runup_spectrograms.png")
+                  save_to=outdir / "runup_spectrograms.png", interactive=True)
     out["wall_time_s"] = {k: float(r.data.attrs.get("wall_time_s", np.nan)) for k, r in results.items()}
     return out
 

@@ -141,7 +141,7 @@ def _regime_rows(rows, report, outdir: Path, quick: bool) -> dict:
         res.plot(ax=axes[k // 2, 3 * (k % 2): 3 * (k % 2) + 3])
     report.figure(fig, "Figure 4.4 counterpart: orbit (stator dashed), two-sided spectrum "
                   "(negative = backward whirl) and Poincare points; rows 1-2 vertical rotor "
-                  "30/37/47/61 Hz, rows 3-4 horizontal rotor.", save_to=outdir / "fig4_4.png")
+                  "30/37/47/61 Hz, rows 3-4 horizontal rotor.", save_to=outdir / "fig4_4.png", interactive=True)
     plt.close(fig)
     return out
 
@@ -213,7 +213,7 @@ def _map_part(report, outdir: Path, quick: bool) -> dict:
         res.plot(ax=ax, **{"rotor.gravity": g})
         ax.set_title("horizontal rotor (gravity)" if g else "vertical rotor (no gravity)")
     report.figure(fig, "Regime map over spin speed x clearance (beyond the static deflection "
-                  "for the horizontal rotor).", save_to=outdir / "regime_map.png")
+                  "for the horizontal rotor).", save_to=outdir / "regime_map.png", interactive=True)
     plt.close(fig)
     return {"regime_map": res.summary()}
 
@@ -255,7 +255,7 @@ def _coastup_part(rows, report, outdir: Path, quick: bool) -> dict:
         sp.plot(ax=axes[1, k], orders=(1, 2, 3), floor_db=-70)
     report.figure(fig, f"Figures 4.7/4.8 counterpart: coast-ups at {ACCEL_HZ_S:g} Hz/s, "
                   "vertical response and spectrogram (order lines 1X-3X).",
-                  save_to=outdir / "fig4_7_4_8.png")
+                  save_to=outdir / "fig4_7_4_8.png", interactive=True)
     plt.close(fig)
     a = ACCEL_HZ_S
     v10, v6, h10, h4 = runs["cu_v10"], runs["cu_v6"], runs["cu_h10"], runs["cu_h4"]

@@ -222,7 +222,7 @@ def write_figures(study, report: Report, outdir: Path | None = None) -> None:
         ax[1].set_xlabel("frequency (Hz)")
         report.section("Plant and mu controller", None)
         report.figure(fig, "Bode plots of the plant (current -> disk 1) and the mu controllers.",
-                      save_to=None if outdir is None else outdir / "bode.png")
+                      save_to=None if outdir is None else outdir / "bode.png", interactive=True)
         plt.close(fig)
     titles = {"frequency": "Unbalance response versus speed (Figure 5.11 counterpart).",
               "ramp": "Ramp 20 -> 25 Hz over 20-30 s with misalignment (Figures 5.4/5.12).",
@@ -230,5 +230,5 @@ def write_figures(study, report: Report, outdir: Path | None = None) -> None:
     for name, r in study.results.items():
         ax = r.plot()
         fig = np.atleast_1d(ax)[0].figure
-        report.figure(fig, titles.get(name, name))
+        report.figure(fig, titles.get(name, name), interactive=True)
         plt.close(fig)

@@ -322,7 +322,7 @@ def write_figures(study, report: Report, outdir: Path | None = None) -> None:
         fig = np.atleast_1d(ax).ravel()[0].figure
         fig.tight_layout()
         report.figure(fig, caps.get(name, name),
-                      save_to=None if outdir is None else Path(outdir) / f"{name}.png")
+                      save_to=None if outdir is None else Path(outdir) / f"{name}.png", interactive=True)
         plt.close(fig)
 
 

@@ -243,7 +243,7 @@ def write_figures(study, report: Report, outdir: Path | None = None) -> None:
         ax = r.plot()
         fig = np.atleast_1d(ax).ravel()[0].figure
         fig.tight_layout()
-        report.figure(fig, caps.get(name, name), save_to=None if outdir is None else Path(outdir) / f"chapter7_{name}.png")
+        report.figure(fig, caps.get(name, name), save_to=None if outdir is None else Path(outdir) / f"chapter7_{name}.png", interactive=True)
         plt.close(fig)
     _bode(study, report, outdir)
 
@@ -282,7 +282,7 @@ def _bode(study, report, outdir):
     report.figure(fig, "Bode magnitudes (Figure 7.9): plant u->y and the implemented controllers (with the "
                   "washout) at the first pass (solid) and the last pass (dashed), tool at the nominal location; the "
                   "fixed controllers' two curves coincide.",
-                  save_to=None if outdir is None else Path(outdir) / "chapter7_bode.png")
+                  save_to=None if outdir is None else Path(outdir) / "chapter7_bode.png", interactive=True)
     plt.close(fig)
 
 

@@ -323,7 +323,7 @@ def write_figures(study, rep: Report, out: Path | None = None) -> None:
             continue
         ax = study.results[key].plot()
         fig = (ax[0] if isinstance(ax, (list, tuple, np.ndarray)) else ax).figure
-        rep.figure(fig, cap, save_to=None if out is None else out / f"{key}.png")
+        rep.figure(fig, cap, save_to=None if out is None else out / f"{key}.png", interactive=True)
         plt.close(fig)
 
 

@@ -100,7 +100,7 @@ def _four_mm(rows, rep, out, summary):
             f"Our first lobe crosses 4 mm at about 2190 rpm (|mu| = {lab['modulus']:.3f} at 2200 rpm): "
             "a marginal point, growth over 2 s is small; the thesis's zone 1 ends at 2200 rpm."))
     rep.figure(fig, "Figure 9.8 counterpart: feed-direction displacement at 4 mm depth (fly-over "
-               "model) with the once-per-revolution samples.", save_to=out / "chapter9_time_4mm.png")
+               "model) with the once-per-revolution samples.", save_to=out / "chapter9_time_4mm.png", interactive=True)
     plt.close(fig)
     # amplitude is not the chatter criterion (section 9.4): over the HHT speeds
     amp = {}
@@ -211,7 +211,7 @@ def _frequencies(rows, rep, out, summary, freq_rows):
     ax.legend(fontsize=7)
     rep.figure(fig, "Chatter frequencies versus speed: Floquet families of the boundary multiplier "
                "(solid +omega, dashed -omega branch) and the dominant simulated frequency at 4 mm.",
-               save_to=out / "chapter9_chatter_frequencies.png")
+               save_to=out / "chapter9_chatter_frequencies.png", interactive=True)
     plt.close(fig)
 
 
@@ -243,9 +243,9 @@ def _indicators(rows, rep, out, summary, quick):
         b.set_xlabel("time (s)")
     ax_s.ravel()[0].set_ylabel("frequency (Hz)")
     rep.figure(fig_h, "Figure 9.10 counterpart: HHT instantaneous frequency of the dominant IMF, 4 mm.",
-               save_to=out / "chapter9_hht.png")
+               save_to=out / "chapter9_hht.png", interactive=True)
     rep.figure(fig_s, "Figure 9.12 counterpart: STFT (2 kHz sampling, 0.2 s window, dB), 4 mm.",
-               save_to=out / "chapter9_stft.png")
+               save_to=out / "chapter9_stft.png", interactive=True)
     plt.close(fig_h)
     plt.close(fig_s)
     lo, hi = ranges[2125.0]
@@ -291,7 +291,7 @@ def _indicators(rows, rep, out, summary, quick):
             axes[i, j].set_yticks([])
     rep.figure(fig, "Figures 9.15 / 9.16 counterpart: tool locus (100 samples per revolution, last "
                "second) and once-per-revolution points, clean and with 20 dB noise.",
-               save_to=out / "chapter9_tool_locus.png")
+               save_to=out / "chapter9_tool_locus.png", interactive=True)
     plt.close(fig)
     v = verdicts
     rows.append(ValidationRow(
@@ -482,7 +482,7 @@ def _monitor(rows, rep, out, summary, train, quick):
     rep.figure(fig, f"Streaming monitor (saved model, 1 s windows every 0.1 s, {res[0]['confirm']} in a row): depth "
                "steps from 0.2 mm (stable) at 2.5 s into chatter and, as controls, into stable cuts; 20 dB noise, "
                "monitoring from 1.5 s (after the entry transient); dashed: step, red: alarm.",
-               save_to=out / "chapter9_monitor.png")
+               save_to=out / "chapter9_monitor.png", interactive=True)
     plt.close(fig)
     ch = [r for r in res if r["chatter"]]
     st = [r for r in res if not r["chatter"]]
@@ -518,7 +518,7 @@ def _regulation(rows, rep, out, summary, quick):
         r.save(out / f"chapter9_regulation_{int(n)}rpm.nc")
         ax = r.plot()
         rep.figure(ax.figure, f"Closed-loop regulation from {n:.0f} rpm at 4 mm (one simulation): x and spindle "
-                   "speed; dotted: detection and speed command.", save_to=out / f"chapter9_regulation_{int(n)}rpm.png")
+                   "speed; dotted: detection and speed command.", save_to=out / f"chapter9_regulation_{int(n)}rpm.png", interactive=True)
         plt.close(ax.figure)
         rep.text(" | ".join(res[n]["report"]))
     ok = all(v["suppressed"] for v in res.values())

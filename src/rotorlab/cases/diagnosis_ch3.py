@@ -172,7 +172,7 @@ def _figures_part(rows, report, outdir: Path, quick: bool):
     axes[0].legend(fontsize=7)
     axes[1].set_xlabel("time (s)")
     report.figure(fig, "Figure 3.10 counterpart: 40 % crack, ball bearing, open vs closed loop.",
-                  save_to=outdir / "fig3_10.png")
+                  save_to=outdir / "fig3_10.png", interactive=True)
     plt.close(fig)
     from rotorlab.signal.stft import spectrogram
 
@@ -191,7 +191,7 @@ def _figures_part(rows, report, outdir: Path, quick: bool):
     fig.tight_layout()
     report.figure(fig, "Figures 3.11/3.15/3.16 counterparts: region-II spectrograms at disk 1 "
                   "(ball bearing, SNR 30 dB, low-pass 150 Hz); criticals dotted.",
-                  save_to=outdir / "fig3_11_3_15_3_16.png")
+                  save_to=outdir / "fig3_11_3_15_3_16.png", interactive=True)
     plt.close(fig)
     # Figure 3.12: region-II FFT vs crack depth (negative feedback)
     fig, ax = plt.subplots(figsize=(8, 4))
@@ -212,7 +212,7 @@ def _figures_part(rows, report, outdir: Path, quick: bool):
     ax.legend(title="crack depth", fontsize=7)
     report.figure(fig, "Figure 3.12 counterpart: spectrum of the region-II vertical response at "
                   "disk 1 (negative feedback, ball bearing) against crack depth.",
-                  save_to=outdir / "fig3_12.png")
+                  save_to=outdir / "fig3_12.png", interactive=True)
     plt.close(fig)
     hi = max(depths)
     r1 = fig12[hi][0] / fig12[0.0][0]
@@ -440,7 +440,7 @@ def _appendix_part(rows, report, outdir: Path, quick: bool):
         fig.tight_layout()
         report.figure(fig, f"Appendix {name}: vertical response spectrum at disk 1, healthy vs "
                       "40 % crack.", save_to=outdir / f"appendix_{name.split()[0]}_"
-                      f"{len(out)}.png")
+                      f"{len(out)}.png", interactive=True)
         plt.close(fig)
     report.section("Appendix A: lines found", f"Peaks {LINE_SNR_DB:g} dB above the local "
                    "noise floor (running median of the spectrum over +-25 bins; in these "

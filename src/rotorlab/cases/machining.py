@@ -114,7 +114,7 @@ def _turning_cases(rows, rep, quick, out):
     a3.set_yscale("log")
     a2.set_title("Figure 7.5: stiffness and critical depth")
     rep.figure(fig, "Turning of the stepped shaft (exact frequency-domain lobes; spectral gives the same, see tests).",
-               save_to=out / "turning_lobes.png")
+               save_to=out / "turning_lobes.png", interactive=True)
     # Pseudo-spectral check at one location and a few speeds.
     sp = np.linspace(2000, 2400, 2 if quick else 9)
     ps = _engine_lobes(build_model(base), sp, 0.003).data["min_depth_m"].values
@@ -172,7 +172,7 @@ def _milling_cases(rows, rep, quick, out):
         a.set_ylabel("critical depth (mm)")
         a.grid(alpha=0.3)
     rep.figure(fig, "Milling lobes of the chapter 9 validation case (spectral collocation).",
-               save_to=out / "milling_lobes.png")
+               save_to=out / "milling_lobes.png", interactive=True)
 
 
 def run(outdir: str | Path, *, quick: bool = False) -> CaseOutput:

@@ -80,7 +80,7 @@ def _report(cfg, config: Path, summary, plots, regs, C, stage: Path) -> None:
         n, w = e["speed_rpm"], e["depth_m"]
         fig = _cut_figure(*plots[(n, w)], cut.measurement_rate_hz,
                           f"{n:g} rpm, {1e3 * w:g} mm: {e['verdict']} (|mu| = {e['floquet']['modulus']:.3f})")
-        rep.figure(fig, f"{n:g} rpm, {1e3 * w:g} mm: feed displacement, STFT, tool locus.")
+        rep.figure(fig, f"{n:g} rpm, {1e3 * w:g} mm: feed displacement, STFT, tool locus.", interactive=True)
         plt.close(fig)
     if summary.get("regulation") is not None:
         rep.section("Spindle-speed regulation", "Each chattering cut regulated in one simulation: chatter "
@@ -96,7 +96,7 @@ def _report(cfg, config: Path, summary, plots, regs, C, stage: Path) -> None:
             for (n, w), r in regs.items():
                 ax = r.plot()
                 rep.figure(ax.figure, f"{n:g} rpm, {1e3 * w:g} mm, one simulation: x and spindle speed "
-                           "(dotted: detection and speed command).")
+                           "(dotted: detection and speed command).", interactive=True)
                 plt.close(ax.figure)
                 rep.text(" | ".join(r.summary()["report"]))
         else:

@@ -87,7 +87,7 @@ def run_diagnose(signal: Path, out: Path | None, *, detector: Path | None = None
             fig, ax = plt.subplots(figsize=(9, 4))
             diag.plot(ax=ax)
             rep.figure(fig, "Spectrogram of the analysed channel; order lines 1X-3X dashed, "
-                       "criticals dotted.", save_to=stage / "spectrogram.png")
+                       "criticals dotted.", save_to=stage / "spectrogram.png", interactive=True)
             plt.close(fig)
             rep.write(stage / "report.html")
     return summary

@@ -105,7 +105,7 @@ def _report(result, summary, spec, config, notes):
                     "NRMSE": f["nrmse"]} for f in summary["modal_fit"]])
     ax = result.plot()
     rep.figure(ax.figure, "Critical depth of cut versus spindle speed (green: stable); markers: "
-               "boundary type.")
+               "boundary type.", interactive=True)
     plt.close(ax.figure)
     rows = [{"speed (rpm)": r["speed_rpm"], "depth (mm)": 1e3 * r["depth_m"], "type": r["type"],
              "direction": r["direction"], "chatter frequency (Hz)": r["chatter_frequency_hz"],

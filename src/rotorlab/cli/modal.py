@@ -205,11 +205,11 @@ def run_modal_study(config: Path, out: Path, *, ross: bool = False,
     rep.section("Campbell diagram", "Damped natural frequencies versus spin speed; forward "
                 "whirl red, backward blue; circles mark critical speeds.")
     rep.table(summary["campbell"]["critical_speeds"] or [{"critical": "none in range"}])
-    rep.figure(cres.plot().figure, "Campbell diagram")
+    rep.figure(cres.plot().figure, "Campbell diagram", interactive=True)
     rep.figure(cres.plot_log_dec().figure, "Logarithmic decrement of each whirl versus speed "
-               "(stability; speed-dependent bearing tables evaluated at each speed)")
+               "(stability; speed-dependent bearing tables evaluated at each speed)", interactive=True)
     rep.section("Receptance FRFs", f"At spin speed {opts.frf_speed_hz:g} Hz.")
-    rep.figure(fres.plot()[0].figure, "Bode plot")
+    rep.figure(fres.plot()[0].figure, "Bode plot", interactive=True)
     with staged_output(out) as stage:
         for res, fname in ((mres, "modal.nc"), (cres, "campbell.nc"), (fres, "frf.nc")):
             save_result(res, stage / fname)

@@ -75,14 +75,14 @@ def rub_command(
             for c in da["crack.depth_ratio"].values:
                 ax = result.plot(**{"rotor.gravity": g, "crack.depth_ratio": c})
                 ax.set_title(f"gravity {bool(g)}, crack {float(c):g}")
-                report.figure(ax.figure, f"Regime map, gravity {bool(g)}, crack depth {c:g}.")
+                report.figure(ax.figure, f"Regime map, gravity {bool(g)}, crack depth {c:g}.", interactive=True)
                 plt.close(ax.figure)
         report.section("Example orbits", "One point per regime: orbit with the stator, "
                        "two-sided spectrum (negative frequency = backward whirl), Poincare "
                        "points (once per revolution).")
         for point, res in example_orbits(result, base):
             fig = res.plot()
-            report.figure(fig, ", ".join(f"{k} = {v}" for k, v in point.items()))
+            report.figure(fig, ", ".join(f"{k} = {v}" for k, v in point.items()), interactive=True)
             plt.close(fig)
         report.write(stage / "report.html")
     echo_summary(summary, ["n_points", "n_failed", "regime_counts"])

@@ -76,7 +76,7 @@ def run_runup(config: Path, out: Path) -> dict:
         _save(res, stage / "runup.nc")
         fig, ax = plt.subplots(figsize=(8, 3.5))
         res.plot(ax=ax, stations=stations, direction=sgram.direction)
-        rep.figure(fig, "Response time histories.", save_to=stage / "response.png")
+        rep.figure(fig, "Response time histories.", save_to=stage / "response.png", interactive=True)
         plt.close(fig)
         for s in stations:
             sp = res.spectrogram(s, sgram.direction, window_s=min(sgram.window_s, runup.end_time / 2),
@@ -84,7 +84,7 @@ def run_runup(config: Path, out: Path) -> dict:
             fig, ax = plt.subplots(figsize=(7, 4))
             sp.plot(ax=ax, orders=sgram.orders)
             rep.figure(fig, f"Spectrogram of {s}.{sgram.direction}.",
-                       save_to=stage / f"spectrogram_{s}_{sgram.direction}.png")
+                       save_to=stage / f"spectrogram_{s}_{sgram.direction}.png", interactive=True)
             plt.close(fig)
         write_summary(stage / "summary.json", summ)
         rep.write(stage / "report.html")

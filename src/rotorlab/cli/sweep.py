@@ -182,7 +182,7 @@ def sweep_command(
             axs = result.plot()
             report.section("Metrics", "Each scalar metric against the first axis; one line "
                            "per value of the second axis (further axes at their first value).")
-            report.figure(axs[0].figure, caption="Scalar metrics over the grid.")
+            report.figure(axs[0].figure, caption="Scalar metrics over the grid.", interactive=True)
         failures = result.failures()
         if failures:
             report.section("Failed points", f"{result.failure_message()} What to do: fix the "

@@ -147,7 +147,7 @@ def run_unbalance_study(config: Path, out: Path) -> dict:
                 f"probe '{res.data.attrs['probe']}'. AF by the half-power method; margins and "
                 "required margins per API 617 (none required for AF < 2.5).")
     rep.table(summary["unbalance"]["peaks"] or [{"peak": "none in range"}])
-    rep.figure(res.plot()[0].figure, "Bode plot (operating range shaded, peaks marked)")
+    rep.figure(res.plot()[0].figure, "Bode plot (operating range shaded, peaks marked)", interactive=True)
     rep.figure(res.plot_polar().figure, "Polar plot at the probe (vertical)")
     with staged_output(out) as stage:
         res.save(stage / "unbalance.nc")

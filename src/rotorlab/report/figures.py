@@ -233,6 +233,48 @@ def heatmap_figure(x, y, z, *, xlabel: str, ylabel: str, zlabel: str, title: str
 
 
 _DASH = {"-": "solid", "--": "dash", ":": "dot", "-.": "dashdot"}
+MAX_LINE_POINTS = 4000  # per line in an interactive copy (page size)
+MAX_HEATMAP_CELLS = 40_000  # per heat map in an interactive copy
+
+
+def _thin_line(x, y, limit: int = MAX_LINE_POINTS):
+    """At most ``limit`` points of a long line, keeping each bucket's minimum and maximum.
+
+    The envelope of a time response (peaks, beats) survives; a short line is returned as is.
+    """
+    n = len(x)
+    if n <= limit or len(y) != n:
+        return x, y
+    buckets = max(1, limit // 2)
+    edges = np.linspace(0, n, buckets + 1).astype(int)
+    keep = []
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        if b <= a:
+            continue
+        seg = y[a:b]
+        if not np.isfinite(seg).any():
+            keep.append(a)
+            continue
+        i, j = a + int(np.nanargmin(seg)), a + int(np.nanargmax(seg))
+        keep.extend(sorted({i, j}))
+    keep = np.asarray(keep, dtype=int)
+    return x[keep], y[keep]
+
+
+def _thin_grid(xc, yc, z, limit: int = MAX_HEATMAP_CELLS):
+    """A heat map reduced to at most about ``limit`` cells by block means (``z`` is ny x nx)."""
+    ny, nx = z.shape
+    if ny * nx <= limit:
+        return xc, yc, z
+    step = int(np.ceil(np.sqrt(ny * nx / limit)))
+    sy, sx = (step if ny > 1 else 1), (step if nx > 1 else 1)
+    my, mx = ny // sy * sy, nx // sx * sx
+    if my == 0 or mx == 0:
+        return xc, yc, z
+    zb = np.nanmean(z[:my, :mx].reshape(my // sy, sy, mx // sx, sx), axis=(1, 3))
+    xb = np.asarray(xc[:mx], dtype=float).reshape(-1, sx).mean(axis=1)
+    yb = np.asarray(yc[:my], dtype=float).reshape(-1, sy).mean(axis=1)
+    return xb, yb, zb
 
 
 def _is_colorbar(ax) -> bool:
@@ -262,6 +304,7 @@ def _axes_traces(ax, go):
                 y = lo + y * (hi - lo)
             else:
                 return None
+        x, y = _thin_line(x, y)
         style, marker = line.get_linestyle(), line.get_marker()
         has_marker = marker not in (None, "None", "", " ", "none")
         mode = "+".join(m for m, on in (("lines", style in _DASH), ("markers", has_marker)) if on)
@@ -284,6 +327,7 @@ def _axes_traces(ax, go):
                                                                    coords.shape[1] - 1)
             xc = 0.5 * (coords[0, 1:, 0] + coords[0, :-1, 0])
             yc = 0.5 * (coords[1:, 0, 1] + coords[:-1, 0, 1])
+            xc, yc, z = _thin_grid(xc, yc, z)
             traces.append(go.Heatmap(x=xc, y=yc, z=z, colorscale="Viridis",
                                      zmin=coll.norm.vmin, zmax=coll.norm.vmax))
         elif isinstance(coll, PolyCollection) and coll.get_transform() == ax.transData:
@@ -313,6 +357,7 @@ def _axes_traces(ax, go):
         ys = y0 + (np.arange(ny) + 0.5) * (y1 - y0) / ny
         if img.origin == "upper":
             ys = ys[::-1]
+        xs, ys, z = _thin_grid(xs, ys, z)
         traces.append(go.Heatmap(x=xs, y=ys, z=z, colorscale="Viridis"))
     return traces
 
