@@ -6,6 +6,9 @@ named metrics (scalars or fixed-shape arrays). It must be importable by name so 
 processes can load it. The registry maps short names to ``"module:function"`` paths; the
 module is imported only when the analysis is used, so an analysis whose module is missing
 (an optional part not installed) only fails when it is asked for, with a clear message.
+Each metric's unit (the ``units`` attribute of the merged sweep dataset) comes from the
+function's ``metric_units`` attribute, :data:`METRIC_UNITS` or the name's unit suffix
+(:func:`metric_unit`).
 
 Two analytic analyses are built in for tests and benchmarks:
 
@@ -68,6 +71,54 @@ VALIDATORS: dict[str, str] = {
         "rotorlab.diagnosis.sweep_points:validate_config",
     "rotorlab.sweep.analyses:demo_oscillator": "rotorlab.sweep.analyses:demo_oscillator",
 }
+
+
+#: Analysis target -> {metric name: unit} for metrics whose name does not end in a unit
+#: suffix (see :func:`metric_unit`); "1" marks a dimensionless number.
+METRIC_UNITS: dict[str, dict[str, str]] = {
+    "rotorlab.rotor.modal:sweep_metrics": {"frequency_hz": "Hz", "damping_ratio": "1"},
+    "rotorlab.rotor.runup.config:sweep_metrics": {"steps": "1"},
+    "rotorlab.stability.lobes:sweep_metrics": {"speed_at_min_rpm": "rpm",
+                                               "speed_at_max_rpm": "rpm", "n_speeds": "1"},
+    "rotorlab.diagnosis.sweep_points:regime_point": {
+        "period": "1", "n_harmonics": "1", "envelope_change": "1", "stationary": "1",
+        "spectrum_orders": "m"},
+    "rotorlab.sweep.analyses:demo_oscillator": {"amplification": "1"},
+    "rotorlab.sweep.analyses:demo_sleep": {"x_squared": "1"},
+}
+
+#: Name endings that state a metric's unit (checked in this order).
+UNIT_SUFFIXES: tuple[tuple[str, str], ...] = (
+    ("_per_s", "1/s"), ("_rpm", "rpm"), ("_hz", "Hz"), ("_rad", "rad"), ("_deg", "deg"),
+    ("_mm", "mm"), ("_m", "m"), ("_s", "s"), ("_ratio", "1"), ("_fraction", "1"),
+)
+
+
+def metric_unit(name: str, function: str | None = None,
+                declared: Mapping[str, str] | None = None) -> str | None:
+    """The unit of a sweep metric, or None if it is not known.
+
+    Looked up in ``declared`` (an analysis function's own ``metric_units`` attribute),
+    then in :data:`METRIC_UNITS` for the analysis ``function`` (``"module:function"``),
+    then from the name's ending (:data:`UNIT_SUFFIXES`: ``frequency_hz`` -> ``Hz``,
+    ``peak_disk_v_m`` -> ``m``, ``growth_rate_per_s`` -> ``1/s``).
+
+    Examples
+    --------
+    >>> metric_unit("amplitude_m"), metric_unit("damping_ratio"), metric_unit("label")
+    ('m', '1', None)
+    >>> metric_unit("steps", "rotorlab.rotor.runup.config:sweep_metrics")
+    '1'
+    """
+    if declared and name in declared:
+        return str(declared[name])
+    table = METRIC_UNITS.get(function or "", {})
+    if name in table:
+        return table[name]
+    for suffix, unit in UNIT_SUFFIXES:
+        if name.endswith(suffix):
+            return unit
+    return None
 
 
 def validator_for(func: Callable | str) -> Callable[[dict], Any] | None:
@@ -251,5 +302,5 @@ def demo_sleep(config: Mapping[str, Any]) -> dict[str, Any]:
     return {"x_squared": x * x, "duration_s": duration}
 
 
-__all__ = ["ANALYSES", "available", "demo_oscillator", "demo_sleep", "register", "resolve",
-           "target_of"]
+__all__ = ["ANALYSES", "METRIC_UNITS", "available", "demo_oscillator", "demo_sleep",
+           "metric_unit", "register", "resolve", "target_of"]

@@ -647,7 +647,7 @@ def _run_with_store(fn, identity, grid, store_dir, base, func, batch_size, worke
             if bar is not None:
                 bar.close()
         t_run = time.perf_counter() - t_start
-        ds = store.merge()
+        ds = store.merge(units=getattr(fn, "metric_units", None))
     n_tasks = stats["tasks"]
     ds.attrs.update({
         "run_points_computed": stats["points_computed"], "run_wall_s": t_run,

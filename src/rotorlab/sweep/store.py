@@ -421,15 +421,22 @@ class SweepStore:
                                        "fingerprint": self.manifest["fingerprint"]})
 
     # -- merging --------------------------------------------------------------------------
-    def merge(self):
+    def merge(self, units: Mapping[str, str] | None = None):
         """Join all batches into one labelled :class:`xarray.Dataset` over the grid.
+
+        Parameters
+        ----------
+        units : mapping, optional
+            Metric name -> unit declared by the analysis (its ``metric_units``); other
+            metrics get theirs from :func:`rotorlab.sweep.analyses.metric_unit`.
 
         Returns
         -------
         xarray.Dataset
             Dimensions: the grid's :attr:`~rotorlab.sweep.grid.Grid.dims` (plus
             ``<metric>_dim<i>`` for array metrics). Variables: one per metric (NaN where
-            a point failed or is pending), ``status``, ``error``, ``elapsed_s`` (s);
+            a point failed or is pending; a ``units`` attribute where the unit is known),
+            ``status``, ``error``, ``elapsed_s`` (s);
             coordinate ``point_key``. Attributes: ``function``, ``fingerprint``,
             ``n_points``, ``n_ok``, ``n_failed``, ``n_pending``.
         """
@@ -458,6 +465,8 @@ class SweepStore:
                     shape_, kind_ = self._shapes.get(name, (mshape, kind))
                     metrics[name] = _empty((n, *shape_), kind_)
                 metrics[name][at[ok]] = _values(ds, name, kind)[keep][ok]
+        from rotorlab.sweep.analyses import metric_unit
+
         shape = grid.shape
         dims = grid.dims
         data = {}
@@ -467,7 +476,10 @@ class SweepStore:
                 arr = arr.astype(str)
             mshape = arr.shape[1:]
             mdims = tuple(f"{name}_dim{j}" for j in range(len(mshape)))
-            data[name] = (dims + mdims, arr.reshape(shape + mshape))
+            unit = None if arr.dtype.kind == "U" else metric_unit(
+                name, self.manifest.get("function"), units)
+            data[name] = (dims + mdims, arr.reshape(shape + mshape),
+                          {"units": unit} if unit is not None else {})
         data["status"] = (dims, status.astype(str).reshape(shape))
         data["error"] = (dims, error.astype(str).reshape(shape))
         data["elapsed_s"] = (dims, elapsed.reshape(shape), {"units": "s"})
