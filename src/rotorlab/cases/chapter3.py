@@ -156,6 +156,7 @@ def _dmsdm_part(rows, report, outdir: Path, quick: bool, fe_info: dict) -> dict:
         "(rotorlab.rotor.reduction.guyan_reduce)."))
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
     tuning.plot(ax=axes)
+    axes[1].set_xlabel("station")
     report.figure(fig, "DMSDM tuning to the FE model: Pareto front and mode shapes.",
                   save_to=outdir / "dmsdm_tuning.png")
 

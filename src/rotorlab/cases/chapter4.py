@@ -247,6 +247,7 @@ def _coastup_part(rows, report, outdir: Path, quick: bool) -> dict:
         axes[0, k].set_title(f"{'horizontal' if grav else 'vertical'}, {clr * 1e6:g} um",
                              fontsize=9)
         axes[0, k].set_ylabel("v (um)")
+        axes[0, k].set_xlabel("time (s)")
         if np.isfinite(w_t):
             pre = 1e6 * np.abs(x[: int(w_t * res.sample_rate_hz)]).max()
             axes[0, k].set_ylim(-5 * pre, 5 * pre)

@@ -217,7 +217,7 @@ def write_figures(study, report: Report, outdir: Path | None = None) -> None:
             ax[0].loglog(f, np.abs(h), label=lab)
             ax[1].semilogx(f, np.degrees(np.unwrap(np.angle(h))), label=lab)
         ax[0].legend(fontsize=7)
-        ax[0].set_ylabel("magnitude")
+        ax[0].set_ylabel("|H| (plant um/A, controllers A/um)")
         ax[1].set_ylabel("phase (deg)")
         ax[1].set_xlabel("frequency (Hz)")
         report.section("Plant and mu controller", None)

@@ -241,7 +241,8 @@ def _indicators(rows, rep, out, summary, quick):
         b.imshow(img, origin="lower", aspect="auto", extent=(0.6, 2.0, 0, 500))
         b.set_title(f"{n:.0f} rpm", fontsize=8)
         b.set_xlabel("time (s)")
-    ax_s.ravel()[0].set_ylabel("frequency (Hz)")
+    for b in ax_s.reshape(2, -1)[:, 0]:
+        b.set_ylabel("frequency (Hz)")
     rep.figure(fig_h, "Figure 9.10 counterpart: HHT instantaneous frequency of the dominant IMF, 4 mm.",
                save_to=out / "chapter9_hht.png", interactive=True)
     rep.figure(fig_s, "Figure 9.12 counterpart: STFT (2 kHz sampling, 0.2 s window, dB), 4 mm.",

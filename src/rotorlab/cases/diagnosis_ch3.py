@@ -435,6 +435,9 @@ def _appendix_part(rows, report, outdir: Path, quick: bool):
                           "max |dA| all lines (dB)":
                               f"{out[name][key]['max_abs_delta_db_all']:.1f}"})
             ax.set_title(f"{name}: {key}", fontsize=8)
+            if ax.get_subplotspec().is_last_row():
+                ax.set_xlabel("frequency (Hz)")
+            ax.set_ylabel("amplitude (m)")
             ax.set_xlim(0, 150)
             ax.legend(fontsize=6)
         fig.tight_layout()

@@ -70,7 +70,8 @@ class TimeResponses(Result):
         ds = self.data
         runs = list(ds["run"].values)
         if ax is None:
-            _, ax = plt.subplots(len(runs), 2, figsize=(10, 1.8 * len(runs)), squeeze=False)
+            _, ax = plt.subplots(len(runs), 2, figsize=(10, 1.8 * len(runs)), squeeze=False,
+                                 sharex=True)
         for i, r in enumerate(runs):
             ax[i, 0].plot(ds["time_s"], 1e6 * ds["y_m"].sel(run=r), lw=0.5)
             ax[i, 0].set_ylabel("y (um)")

@@ -148,11 +148,11 @@ class VerificationResult(Result):
         x, p = ds["location_m"].values, ds["pass_number"].values
         im = ax[0].pcolormesh(x, p, 1e6 * ds["critical_depth_m"].sel(controller="open loop").values, shading="auto")
         ax[0].set_title("open-loop critical depth (um)")
-        plt.colorbar(im, ax=ax[0])
+        plt.colorbar(im, ax=ax[0], label="critical depth (um)")
         for a, c in zip(ax[1:], ctl, strict=False):
             im = a.pcolormesh(x, p, ds["gain"].sel(controller=c).values, shading="auto")
             a.set_title(f"{c}: gain b_cl/b_ol")
-            plt.colorbar(im, ax=a)
+            plt.colorbar(im, ax=a, label="b_cl / b_ol (-)")
         for a in ax:
             a.set_xlabel("tool location (m from chuck)")
             a.set_ylabel("pass")
