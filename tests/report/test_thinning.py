@@ -1,0 +1,63 @@
+"""Interactive copies of long lines and large heat maps are thinned (page size) faithfully."""
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+pytest.importorskip("plotly")
+from rotorlab.report.figures import (  # noqa: E402
+    MAX_HEATMAP_CELLS,
+    MAX_LINE_POINTS,
+    from_matplotlib,
+)
+
+
+def test_long_line_keeps_its_envelope():
+    # reference: the original samples -- the copy's extremes are the data's extremes
+    rng = np.random.default_rng(3)
+    t = np.linspace(0.0, 10.0, 200_001)
+    y = np.sin(2 * np.pi * 50 * t) * np.exp(-t / 4) + 0.01 * rng.standard_normal(t.size)
+    fig, ax = plt.subplots()
+    ax.plot(t, y)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("x (m)")
+    copy = from_matplotlib(fig)
+    plt.close(fig)
+    x2, y2 = np.asarray(copy.data[0].x), np.asarray(copy.data[0].y)
+    assert len(x2) <= MAX_LINE_POINTS
+    assert y2.max() == pytest.approx(y.max(), abs=0.0)
+    assert y2.min() == pytest.approx(y.min(), abs=0.0)
+    assert np.all(np.diff(x2) > 0)  # time order kept
+    # envelope over the last second (tolerance: one bucket of 100 samples, 0 exact here)
+    late = t > 9.0
+    assert y2[x2 > 9.0].max() == pytest.approx(y[late].max(), rel=1e-12)
+
+
+def test_short_line_unchanged():
+    fig, ax = plt.subplots()
+    ax.plot([0.0, 1.0, 2.0], [3.0, 1.0, 2.0])
+    ax.set_xlabel("a (s)")
+    ax.set_ylabel("b (m)")
+    copy = from_matplotlib(fig)
+    plt.close(fig)
+    assert list(copy.data[0].y) == [3.0, 1.0, 2.0]
+
+
+def test_large_heat_map_block_means_conserve_the_mean():
+    # reference: block means of equal blocks conserve the overall mean (to rounding, 1e-12)
+    rng = np.random.default_rng(5)
+    z = rng.random((600, 800))
+    fig, ax = plt.subplots()
+    mesh = ax.pcolormesh(np.arange(801), np.arange(601), z)
+    fig.colorbar(mesh, label="level (dB)")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("frequency (Hz)")
+    copy = from_matplotlib(fig)
+    plt.close(fig)
+    z2 = np.asarray(copy.data[0].z)
+    assert z2.size <= MAX_HEATMAP_CELLS
+    assert z2.mean() == pytest.approx(z.mean(), rel=1e-12)
+    assert len(copy.data[0].x) == z2.shape[1] and len(copy.data[0].y) == z2.shape[0]
