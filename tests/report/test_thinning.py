@@ -17,6 +17,7 @@ from rotorlab.report.figures import (  # noqa: E402
 
 def test_long_line_keeps_its_envelope():
     # reference: the original samples -- the copy's extremes are the data's extremes
+    # (stored as float32 for the page: 6e-8 relative rounding, tolerance 1e-7 of the range)
     rng = np.random.default_rng(3)
     t = np.linspace(0.0, 10.0, 200_001)
     y = np.sin(2 * np.pi * 50 * t) * np.exp(-t / 4) + 0.01 * rng.standard_normal(t.size)
@@ -28,12 +29,12 @@ def test_long_line_keeps_its_envelope():
     plt.close(fig)
     x2, y2 = np.asarray(copy.data[0].x), np.asarray(copy.data[0].y)
     assert len(x2) <= MAX_LINE_POINTS
-    assert y2.max() == pytest.approx(y.max(), abs=0.0)
-    assert y2.min() == pytest.approx(y.min(), abs=0.0)
+    assert y2.max() == pytest.approx(y.max(), abs=1e-7)
+    assert y2.min() == pytest.approx(y.min(), abs=1e-7)
     assert np.all(np.diff(x2) > 0)  # time order kept
-    # envelope over the last second (tolerance: one bucket of 100 samples, 0 exact here)
+    # envelope over the last second: each bucket's extremes are kept
     late = t > 9.0
-    assert y2[x2 > 9.0].max() == pytest.approx(y[late].max(), rel=1e-12)
+    assert y2[x2 > 9.0].max() == pytest.approx(y[late].max(), abs=1e-7)
 
 
 def test_short_line_unchanged():
@@ -47,7 +48,7 @@ def test_short_line_unchanged():
 
 
 def test_large_heat_map_block_means_conserve_the_mean():
-    # reference: block means of equal blocks conserve the overall mean (to rounding, 1e-12)
+    # reference: block means of equal blocks conserve the overall mean (float32 storage: 1e-6)
     rng = np.random.default_rng(5)
     z = rng.random((600, 800))
     fig, ax = plt.subplots()
@@ -59,5 +60,5 @@ def test_large_heat_map_block_means_conserve_the_mean():
     plt.close(fig)
     z2 = np.asarray(copy.data[0].z)
     assert z2.size <= MAX_HEATMAP_CELLS
-    assert z2.mean() == pytest.approx(z.mean(), rel=1e-12)
+    assert z2.mean() == pytest.approx(z.mean(), rel=1e-6)
     assert len(copy.data[0].x) == z2.shape[1] and len(copy.data[0].y) == z2.shape[0]

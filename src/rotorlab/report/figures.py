@@ -234,7 +234,7 @@ def heatmap_figure(x, y, z, *, xlabel: str, ylabel: str, zlabel: str, title: str
 
 _DASH = {"-": "solid", "--": "dash", ":": "dot", "-.": "dashdot"}
 MAX_LINE_POINTS = 4000  # per line in an interactive copy (page size)
-MAX_HEATMAP_CELLS = 40_000  # per heat map in an interactive copy
+MAX_HEATMAP_CELLS = 25_000  # per heat map in an interactive copy
 
 
 def _thin_line(x, y, limit: int = MAX_LINE_POINTS):
@@ -304,7 +304,7 @@ def _axes_traces(ax, go):
                 y = lo + y * (hi - lo)
             else:
                 return None
-        x, y = _thin_line(x, y)
+        x, y = (v.astype(np.float32) for v in _thin_line(x, y))  # 7 digits: plenty on screen
         style, marker = line.get_linestyle(), line.get_marker()
         has_marker = marker not in (None, "None", "", " ", "none")
         mode = "+".join(m for m, on in (("lines", style in _DASH), ("markers", has_marker)) if on)
@@ -328,6 +328,7 @@ def _axes_traces(ax, go):
             xc = 0.5 * (coords[0, 1:, 0] + coords[0, :-1, 0])
             yc = 0.5 * (coords[1:, 0, 1] + coords[:-1, 0, 1])
             xc, yc, z = _thin_grid(xc, yc, z)
+            z = z.astype(np.float32)
             traces.append(go.Heatmap(x=xc, y=yc, z=z, colorscale="Viridis",
                                      zmin=coll.norm.vmin, zmax=coll.norm.vmax))
         elif isinstance(coll, PolyCollection) and coll.get_transform() == ax.transData:
@@ -358,6 +359,7 @@ def _axes_traces(ax, go):
         if img.origin == "upper":
             ys = ys[::-1]
         xs, ys, z = _thin_grid(xs, ys, z)
+        z = z.astype(np.float32)
         traces.append(go.Heatmap(x=xs, y=ys, z=z, colorscale="Viridis"))
     return traces
 
