@@ -57,7 +57,8 @@ def test_sweep_writes_store_data_summary_and_report(tmp_path):
     np.testing.assert_allclose(ds["amplitude_m"].sel({"oscillator.damping_ratio": 0.2}).values,
                                amp, rtol=1e-12)
     html = (out / "report.html").read_text()
-    assert "<img" in html and "Failed points" not in html
+    # the metrics figure is embedded (interactive plotly copy, or a PNG)
+    assert "report-figure" in html and "Failed points" not in html
 
 
 def test_a_bad_grid_value_is_one_error_and_nothing_runs(tmp_path):
