@@ -97,7 +97,7 @@ def _turning_cases(rows, rep, quick, out):
                               "eq 7.25-7.27 coefficients are not printed; ours are fitted to the FE model"))
     # Figure 7.7: lobes at a few locations (exact frequency-domain lobes).
     speeds = np.linspace(400, 2400, 801 if quick else 2001)
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
+    fig, a1 = plt.subplots(figsize=(7, 4))
     for x in (0.1, 0.2, 0.3, 0.4):
         d = frequency_domain_lobes(build_model(base.replace(tool_location=x)), speeds, 0.003)["min_depth_m"]
         a1.plot(speeds, 1e6 * d, lw=0.8, label=f"tool at {x:g} m")
@@ -105,6 +105,9 @@ def _turning_cases(rows, rep, quick, out):
     a1.set_ylabel("critical depth (um)")
     a1.legend(fontsize=7)
     a1.set_title("Figure 7.7: lobes versus tool location")
+    rep.figure(fig, "Turning of the stepped shaft (exact frequency-domain lobes; spectral gives the same, see tests).",
+               save_to=out / "turning_lobes.png", interactive=True)
+    fig, a2 = plt.subplots(figsize=(6, 4))  # twin axis: stays a PNG
     a2.plot(locs, 1e6 * crit, "o-", label="critical depth (um)")
     a2.set_xlabel("tool location from the chuck (m)")
     a2.set_ylabel("critical depth (um)")
@@ -113,8 +116,8 @@ def _turning_cases(rows, rep, quick, out):
     a3.set_ylabel("static stiffness (N/um)")
     a3.set_yscale("log")
     a2.set_title("Figure 7.5: stiffness and critical depth")
-    rep.figure(fig, "Turning of the stepped shaft (exact frequency-domain lobes; spectral gives the same, see tests).",
-               save_to=out / "turning_lobes.png", interactive=True)
+    rep.figure(fig, "Figure 7.5 counterpart: critical depth (exact lobes) and static stiffness along the shaft.",
+               save_to=out / "turning_stiffness.png")
     # Pseudo-spectral check at one location and a few speeds.
     sp = np.linspace(2000, 2400, 2 if quick else 9)
     ps = _engine_lobes(build_model(base), sp, 0.003).data["min_depth_m"].values
@@ -181,7 +184,8 @@ def run(outdir: str | Path, *, quick: bool = False) -> CaseOutput:
     Parameters
     ----------
     outdir : str or Path
-        Directory for the figures (``turning_lobes.png``, ``milling_lobes.png``; created).
+        Directory for the figures (``turning_lobes.png``, ``turning_stiffness.png``,
+        ``milling_lobes.png``; created).
     quick : bool
         Coarser grids (smoke tests; about a minute).
 
