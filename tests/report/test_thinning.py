@@ -62,3 +62,20 @@ def test_large_heat_map_block_means_conserve_the_mean():
     assert z2.size <= MAX_HEATMAP_CELLS
     assert z2.mean() == pytest.approx(z.mean(), rel=1e-6)
     assert len(copy.data[0].x) == z2.shape[1] and len(copy.data[0].y) == z2.shape[0]
+
+
+def test_axhline_on_a_log_axis_spans_the_limits():
+    # reference: an axhline runs from axes fraction 0 to 1, i.e. the axis limits (log scale)
+    f = np.geomspace(1.0, 1e3, 50)
+    fig, ax = plt.subplots()
+    ax.loglog(f, 1.0 / f)
+    ax.axhline(0.01, ls="--")
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel("|S| (-)")
+    lo, hi = ax.get_xlim()
+    copy = from_matplotlib(fig)
+    plt.close(fig)
+    assert copy is not None
+    line = copy.data[1]
+    assert (float(min(line.x)), float(max(line.x))) == pytest.approx((lo, hi), rel=1e-6)
+    np.testing.assert_allclose(np.asarray(line.y, dtype=float), 0.01, rtol=1e-6)

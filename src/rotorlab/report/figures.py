@@ -277,6 +277,16 @@ def _thin_grid(xc, yc, z, limit: int = MAX_HEATMAP_CELLS):
     return xb, yb, zb
 
 
+def _from_fraction(frac, lim, scale: str):
+    """Data coordinates of axes fractions along an axis with limits ``lim`` (linear or log)."""
+    lo, hi = lim
+    if scale == "log":
+        if min(lo, hi) <= 0:
+            return np.full_like(frac, np.nan)
+        return 10.0 ** (np.log10(lo) + frac * (np.log10(hi) - np.log10(lo)))
+    return lo + frac * (hi - lo)
+
+
 def _is_colorbar(ax) -> bool:
     return ax.get_label() == "<colorbar>" or hasattr(ax, "_colorbar")
 
@@ -296,13 +306,13 @@ def _axes_traces(ax, go):
         transform = line.get_transform()
         if transform != ax.transData:
             scaled = {"x": ax.get_xscale(), "y": ax.get_yscale()}
-            if transform == ax.get_yaxis_transform() and scaled["x"] == "linear":
-                lo, hi = ax.get_xlim()  # axhline: x in axes fractions
-                x = lo + x * (hi - lo)
-            elif transform == ax.get_xaxis_transform() and scaled["y"] == "linear":
-                lo, hi = ax.get_ylim()  # axvline: y in axes fractions
-                y = lo + y * (hi - lo)
+            if transform == ax.get_yaxis_transform() and scaled["x"] in ("linear", "log"):
+                x = _from_fraction(x, ax.get_xlim(), scaled["x"])  # axhline: x in axes fractions
+            elif transform == ax.get_xaxis_transform() and scaled["y"] in ("linear", "log"):
+                y = _from_fraction(y, ax.get_ylim(), scaled["y"])  # axvline: y in axes fractions
             else:
+                return None
+            if not np.all(np.isfinite(x)) or not np.all(np.isfinite(y)):
                 return None
         x, y = (v.astype(np.float32) for v in _thin_line(x, y))  # 7 digits: plenty on screen
         style, marker = line.get_linestyle(), line.get_marker()
