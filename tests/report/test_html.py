@@ -302,3 +302,25 @@ def test_reference_lines_and_filled_bands_copied():
     np.testing.assert_allclose(np.asarray(hline.y, float), [1.5, 1.5])
     assert copy.data[2].fill == "toself" and copy.data[2].name == "stable"
     plt.close(fig)
+
+
+def test_interactive_copy_failure_falls_back_to_png():
+    # regression: plotly refuses a 9-row subplot grid with the default spacing; the chapter-9
+    # report crashed. Reference: the page still carries the figure (a PNG <img>, or a plotly
+    # copy once nine rows are supported).
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from rotorlab.report.html import Report
+
+    fig, axs = plt.subplots(9, 1)
+    for a in axs:
+        a.plot([0.0, 1.0], [0.0, 1.0])
+        a.set_xlabel("time (s)")
+        a.set_ylabel("x (m)")
+    rep = Report("t")
+    rep.figure(fig, "nine rows", interactive=True)
+    page = rep.html()
+    assert "<img" in page or "plotly-graph-div" in page

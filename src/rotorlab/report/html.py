@@ -251,7 +251,10 @@ class Report:
             return
         import matplotlib.pyplot as plt
 
-        copy = _figs.from_matplotlib(fig) if interactive else None
+        try:
+            copy = _figs.from_matplotlib(fig) if interactive else None
+        except Exception:  # noqa: BLE001 - an interactive copy is optional: keep the PNG
+            copy = None
         if copy is not None:
             if save_to is not None:
                 Path(save_to).parent.mkdir(parents=True, exist_ok=True)
