@@ -81,3 +81,19 @@ def test_declared_units_of_a_user_function(tmp_path):
     assert res.data["speed"].attrs["units"] == "m/s"
     assert res.data["gap"].attrs["units"] == "mm"
     assert "units" not in res.data["label_count"].attrs  # unknown: no unit invented
+
+
+def test_sweep_plot_legend_values_carry_their_unit():
+    # Reference: the grid coordinate's own units attribute (SI metres shown in um / mm).
+    import xarray as xr
+
+    from rotorlab.sweep.engine import _with_unit
+
+    ds = xr.Dataset(coords={
+        "bearing.clearance": ("a", np.array([10.0, 20.0]), {"units": "um"}),
+        "gap": ("b", np.array([1e-5, 2e-3]), {"units": "m"}),
+        "n": ("c", np.array([3]))})
+    assert _with_unit(ds, "bearing.clearance", ds["bearing.clearance"].values[0]) == "10 um"
+    assert _with_unit(ds, "gap", ds["gap"].values[0]) == "10 um"
+    assert _with_unit(ds, "gap", ds["gap"].values[1]) == "2 mm"
+    assert _with_unit(ds, "n", ds["n"].values[0]) == "3"

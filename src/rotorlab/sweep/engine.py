@@ -904,7 +904,7 @@ class SweepResult(Result):
                 for j in range(da.sizes[ldim]):
                     line = da.isel({ldim: j}).values
                     a.plot(xv[order], line[order], marker="o", ms=3,
-                           label=f"{ldim} = {_plain(ds[ldim].values[j])}")
+                           label=f"{ldim} = {_with_unit(ds, ldim, ds[ldim].values[j])}")
                 a.legend(fontsize=7)
             elif dims[0] == "point":
                 axes = [c for c in ds.coords if ds[c].dims == ("point",) and c != "point_key"]
@@ -977,6 +977,19 @@ def _label(ds, name: str) -> str:
 
 def _plain(v: Any) -> Any:
     return v.item() if isinstance(v, np.generic) else v
+
+
+def _with_unit(ds, name: str, v: Any) -> str:
+    """A grid value with its unit for a legend (``bearing.clearance = 10 um``)."""
+    units = ds[name].attrs.get("units") if name in ds.coords else None
+    v = _plain(v)
+    if not units or isinstance(v, bool) or not isinstance(v, (int, float)):
+        return f"{v}"
+    if units == "m" and 0 < abs(v) < 1e-3:
+        return f"{v * 1e6:g} um"
+    if units == "m" and 0 < abs(v) < 1:
+        return f"{v * 1e3:g} mm"
+    return f"{v:g} {units}"
 
 
 __all__ = ["SweepResult", "function_identity", "limit_worker_threads", "run_batch",
