@@ -23,6 +23,7 @@ import numpy as np
 from rotorlab.core.errors import ParameterError, message
 from rotorlab.core.result import Result, jsonable
 from rotorlab.machining.spec import LobesSpec
+from rotorlab.stability.frf_lobes import lobes_from_eigenvalues
 
 __all__ = ["ENGINE_METHODS", "absolute_critical_depth", "frequency_domain_lobes", "compute_lobes",
            "MachiningLobes", "lobes_for_process", "sweep_point", "zoa_lobes", "build_process_model",
@@ -124,57 +125,9 @@ def frequency_domain_lobes(model, speeds_rpm, depth_max: float, n_freq: int = 12
     f = np.unique(np.concatenate([f0 * (1 + np.linspace(-0.5, 1.0, n_freq // max(fm.size, 1)))
                                   for f0 in fm]))
     f = f[f > 0]
-    lam = np.linalg.eigvals(H[None] @ st.frf(f))  # (k, nd)
-    # order the branches by real part (most negative first) so that each column is continuous
-    lam = np.take_along_axis(lam, np.argsort(lam.real, axis=1), axis=1)
-    tol = 1e-9 * np.abs(lam).max()
-    lam = np.where(np.abs(lam) > tol, lam, 0.0)  # round-off eigenvalues of a low-rank H
-    lam = lam[:, np.any(lam.real < 0, axis=0)]
-    tau_max = 60.0 / speeds.min()
-    tau_min = 60.0 / speeds.max()
-    best = np.full(speeds.size, np.inf)
-    freq = np.full(speeds.size, np.nan)
-    w = 2 * np.pi * f
-    for j in range(lam.shape[1]):
-        L = lam[:, j]
-        ok = L.real < 0
-        if not ok.any():
-            continue
-        with np.errstate(divide="ignore", invalid="ignore"):
-            b = np.where(ok, -1.0 / (2.0 * L.real), np.inf)
-        phase = np.mod(2 * np.angle(L.imag - 1j * L.real), 2 * np.pi)
-        k_lo = int(max(0, np.floor((tau_min * w.min() - 2 * np.pi) / (2 * np.pi))))
-        k_hi = int(min(max_lobes, np.ceil(tau_max * w.max() / (2 * np.pi))))
-        # contiguous frequency bands where the eigenvalue can cause chatter
-        cut = np.flatnonzero(np.diff(ok.astype(int)) != 0) + 1
-        bands = [r for r in np.split(np.arange(f.size), cut) if ok[r[0]] and r.size > 1]
-        for k in range(k_lo, k_hi + 1):
-            with np.errstate(divide="ignore", invalid="ignore"):
-                n_k = 60.0 * w / (phase + 2 * np.pi * k)
-            pieces = []
-            for band in bands:  # split into monotone pieces
-                d = np.sign(np.diff(n_k[band]))
-                seg = np.flatnonzero(np.diff(d) != 0) + 1
-                pieces.extend(np.split(band, seg))
-            for piece in pieces:
-                if piece.size < 2:
-                    continue
-                x, y, fz = n_k[piece], b[piece], f[piece]
-                if not np.all(np.isfinite(x)):
-                    continue
-                if x[0] > x[-1]:
-                    x, y, fz = x[::-1], y[::-1], fz[::-1]
-                inside = (speeds >= x[0]) & (speeds <= x[-1])
-                if not inside.any():
-                    continue
-                yi = np.interp(speeds[inside], x, y)
-                fi = np.interp(speeds[inside], x, fz)
-                better = yi < best[inside]
-                idx = np.flatnonzero(inside)[better]
-                best[idx] = yi[better]
-                freq[idx] = fi[better]
-    best[~np.isfinite(best) | (best > depth_max)] = np.nan
-    return {"min_depth_m": best, "chatter_frequency_hz": freq}
+    r = lobes_from_eigenvalues(np.linalg.eigvals(H[None] @ st.frf(f)), f, speeds, depth_max,
+                               teeth=1, max_lobes=max_lobes)
+    return {"min_depth_m": r["min_depth_m"], "chatter_frequency_hz": r["chatter_frequency_hz"]}
 
 
 class _Curves:

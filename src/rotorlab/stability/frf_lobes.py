@@ -94,7 +94,41 @@ def lobes_from_frf(H, freq_hz, Phi, speeds_rpm, depth_max: float, teeth: int = 1
         f = fu
     keep = f > 0
     f, Phi = f[keep], Phi[keep]
-    lam = np.linalg.eigvals(H[None] @ Phi)
+    return lobes_from_eigenvalues(np.linalg.eigvals(H[None] @ Phi), f, speeds, depth_max,
+                                  teeth=teeth, max_lobes=max_lobes)
+
+
+def lobes_from_eigenvalues(lam, freq_hz, speeds_rpm, depth_max: float, *, teeth: int = 1,
+                           max_lobes: int = 200) -> dict:
+    """Lobe envelope from the eigenvalues of ``H G(i omega)`` over frequency (zeroth order).
+
+    Each eigenvalue branch with ``Re Lambda < 0`` gives the depth ``-1 / (2 Re Lambda)`` at the
+    speeds ``60 / (teeth tau_k)`` of every lobe ``k``; the envelope is the smallest depth at each
+    requested speed (monotone pieces interpolated). Shared by the FRF lobes and the
+    Tlusty–Tobias path of :mod:`rotorlab.machining.lobes`.
+
+    Parameters
+    ----------
+    lam : ndarray of shape (k, n_dir)
+        Eigenvalues of ``H G(i omega)`` at each frequency (m^2/m^2 per m of depth: 1/m).
+    freq_hz : ndarray of shape (k,)
+        Frequencies (Hz), increasing, positive.
+    speeds_rpm : ndarray of shape (n_speed,)
+        Speeds (rpm).
+    depth_max : float
+        Depths above this are NaN (m).
+    teeth : int
+        Delays per revolution (1 for turning/boring).
+    max_lobes : int
+        Highest lobe number considered.
+
+    Returns
+    -------
+    dict
+        ``min_depth_m``, ``chatter_frequency_hz`` and ``lobe_number``, shape (n_speed,).
+    """
+    f = np.asarray(freq_hz, float)
+    speeds = np.atleast_1d(np.asarray(speeds_rpm, float))
     lam = np.take_along_axis(lam, np.argsort(lam.real, axis=1), axis=1)
     tol = 1e-9 * np.abs(lam).max()
     lam = np.where(np.abs(lam) > tol, lam, 0.0)
