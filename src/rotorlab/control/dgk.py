@@ -34,9 +34,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rotorlab.control import hinf, lti
-from rotorlab.control.dk import fit_dscale
+from rotorlab.control.dk import fit_dscale, k_step
 from rotorlab.control.mu import Block, mu_upper
-from rotorlab.core.errors import ConvergenceError, ParameterError, UnstableError, message
+from rotorlab.core.errors import ParameterError, UnstableError, message
 
 __all__ = ["DGKResult", "dgk_iteration", "fit_complex", "nominal_performance_bound"]
 
@@ -291,16 +291,10 @@ def dgk_iteration(P, nmeas: int, ncon: int, blocks, omega=None, max_iter: int = 
                 hfits.append(one)
                 psis.append(None)
         Pd = _scaled_plant(P, blocks, dfits, hfits, psis, nmeas, ncon)
-        try:
-            r = hinf.hinf_syn(Pd, nmeas, ncon, **hinf_kw)
-        except (ConvergenceError, ParameterError) as exc:
-            reason = f"K-step failed: {str(exc).splitlines()[0]}"
+        r, cln, reason = k_step(P, Pd, nmeas, ncon, hinf_kw)
+        if reason is not None:
             break
         Kn = r.controller
-        cln = lti.closed_loop(P, Kn, nmeas, ncon)
-        if not lti.is_stable(cln):
-            reason = "K-step controller does not stabilise the unscaled plant"
-            break
         pn = mu_peak(cln, blocks, omega=w).peak
         history.append(pn)
         gammas.append(float(r.gamma))

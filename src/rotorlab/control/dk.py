@@ -181,6 +181,24 @@ def _scaled_plant(P, blocks, dfits, nmeas, ncon):
     return lti.as_ss(Dout * P * Din)
 
 
+
+def k_step(P, Pd, nmeas: int, ncon: int, hinf_kw: dict):
+    """The K-step of a D-K / D,G-K iteration: H-infinity synthesis on the scaled plant ``Pd``.
+
+    Returns ``(result, closed_loop, reason)``: the synthesis result and the closed loop with
+    the unscaled plant ``P``, or ``(None, None, reason)`` when the synthesis fails or its
+    controller does not stabilise ``P`` (the iteration then stops with that reason).
+    """
+    try:
+        r = hinf.hinf_syn(Pd, nmeas, ncon, **hinf_kw)
+    except (ConvergenceError, ParameterError) as exc:
+        return None, None, f"K-step failed: {str(exc).splitlines()[0]}"
+    cl = lti.closed_loop(P, r.controller, nmeas, ncon)
+    if not lti.is_stable(cl):
+        return None, None, "K-step controller does not stabilise the unscaled plant"
+    return r, cl, None
+
+
 def dk_iteration(P, nmeas: int, ncon: int, blocks, omega=None, max_iter: int = 5,
                  d_order: int = 2, tol: float = 0.005, hinf_kw: dict | None = None,
                  total_timeout: float = 300.0) -> DKResult:
@@ -239,16 +257,10 @@ def dk_iteration(P, nmeas: int, ncon: int, blocks, omega=None, max_iter: int = 5
         for i in range(len(blocks)):
             fits.append(fit_dscale(w, ds[i], order=d_order if i < len(blocks) - 1 else 0))
         Pd = _scaled_plant(P, cblocks, fits, nmeas, ncon)
-        try:
-            r = hinf.hinf_syn(Pd, nmeas, ncon, **hinf_kw)
-        except (ConvergenceError, ParameterError) as exc:
-            reason = f"K-step failed: {str(exc).splitlines()[0]}"
+        r, cl, reason = k_step(P, Pd, nmeas, ncon, hinf_kw)
+        if reason is not None:
             break
         Kn = r.controller
-        cl = lti.closed_loop(P, Kn, nmeas, ncon)
-        if not lti.is_stable(cl):
-            reason = "K-step controller does not stabilise the unscaled plant"
-            break
         up, ds = _mu_curve(cl, cblocks, w)
         history.append(float(up.max()))
         gammas.append(r.gamma)
