@@ -91,3 +91,25 @@ def test_intervals_against_references():
     c = (p + z * z / (2 * n)) / (1 + z * z / n)
     h = z / (1 + z * z / n) * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
     assert wilson_interval(3, 150) == pytest.approx((c - h, c + h), rel=1e-6)
+
+
+def test_detector_file_records_its_version_and_refuses_an_incompatible_one(tmp_path):
+    # Reference: rotorlab.core.result.compatible (before 1.0 another minor version is
+    # incompatible); a file without a version (the bundled one) is accepted as is.
+    import json
+
+    from rotorlab import __version__
+    from rotorlab.core.result import IncompatibleVersionError
+    from rotorlab.diagnosis.crack import default_detector_path
+    from rotorlab.diagnosis.line_ratio import LineRatioDetector
+
+    det, _ = LineRatioDetector.load(default_detector_path())
+    p = det.save(tmp_path / "det.json")
+    d = json.loads(p.read_text())
+    assert d["rotorlab_version"] == __version__
+    again, _ = LineRatioDetector.load(p)
+    assert again.threshold_ == det.threshold_
+    d["rotorlab_version"] = "0.0.3"
+    p.write_text(json.dumps(d))
+    with pytest.raises(IncompatibleVersionError, match="0.0.3"):
+        LineRatioDetector.load(p)

@@ -755,7 +755,10 @@ class CrackDetector:
     def save(self, path, **extra) -> Path:
         """Write the detector (and ``extra`` metadata, e.g. criticals, filter) as JSON."""
         path = Path(path)
-        path.write_text(json.dumps({**self.to_dict(), **extra}, indent=1))
+        from rotorlab import __version__
+
+        path.write_text(json.dumps({"rotorlab_version": __version__, **self.to_dict(), **extra},
+                                   indent=1))
         return path
 
     @classmethod
@@ -772,7 +775,10 @@ class CrackDetector:
         except (OSError, ValueError, KeyError, TypeError) as exc:
             raise ParameterError(message("The detector file", "a CrackDetector JSON", str(path),
                                          f"regenerate it ({type(exc).__name__}: {exc}).")) from exc
-        meta = {k: v for k, v in d.items() if k not in det.to_dict()}
+        from rotorlab.core.result import check_saved_version
+
+        check_saved_version(d.get("rotorlab_version"), f"The detector file '{path}'")
+        meta = {k: v for k, v in d.items() if k not in det.to_dict() and k != "rotorlab_version"}
         return det, meta
 
 

@@ -383,7 +383,10 @@ class LineRatioDetector:
     def save(self, path, **extra) -> Path:
         """Write the detector (and ``extra`` metadata) as JSON."""
         path = Path(path)
-        path.write_text(json.dumps({**self.to_dict(), **extra}, indent=1))
+        from rotorlab import __version__
+
+        path.write_text(json.dumps({"rotorlab_version": __version__, **self.to_dict(), **extra},
+                                   indent=1))
         return path
 
     @classmethod
@@ -411,5 +414,8 @@ class LineRatioDetector:
                                          str(path), f"regenerate it with rotorlab reproduce "
                                          f"--only diagnosis ({type(exc).__name__}: {exc}).")
                                  ) from exc
-        meta = {k: v for k, v in d.items() if k not in det.to_dict()}
+        from rotorlab.core.result import check_saved_version
+
+        check_saved_version(d.get("rotorlab_version"), f"The detector file '{path}'")
+        meta = {k: v for k, v in d.items() if k not in det.to_dict() and k != "rotorlab_version"}
         return det, meta
