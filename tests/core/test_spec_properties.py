@@ -24,6 +24,7 @@ from __future__ import annotations
 import copy
 import importlib
 import os
+import re
 import tomllib
 from importlib.resources import files
 
@@ -83,7 +84,8 @@ def assert_clear(exc: BaseException) -> None:
     assert "Traceback" not in text and "errors.pydantic.dev" not in text, text
     assert "Fix" in text or "fix" in text or "did you mean" in text.lower(), text
     assert len(text) < 3000, text[:300]
-    assert "'None'" not in text, text  # a field path, not a Python value, is named
+    # a field path, not a Python value, is named (a key the input itself calls 'None' aside)
+    assert "'None'" not in re.sub(r"(key|table|rename) 'None'", "", text), text
 
 
 # -- values and mutations -------------------------------------------------------------------

@@ -29,7 +29,8 @@ def test_outputs_written(reproduced):
                  "chapter3/campbell.nc", "chapter3/runup_ball_crack40.nc"):
         assert (reproduced / name).is_file(), name
     html = (reproduced / "report.html").read_text()
-    assert html.count("<img") >= 5
+    # figures: PNG images or interactive plotly copies (issue 17)
+    assert html.count("<figure") >= 5
 
 
 def test_runup_data_follow_the_chirp(reproduced):

@@ -175,7 +175,7 @@ class AvcSpec(Spec):
     ramp_start_s: Annotated[float, Unit("s"), Field(ge=0)] = 20.0
     ramp_end_s: Annotated[float, Unit("s"), Field(ge=0)] = 30.0
     t_end_s: Annotated[float, Unit("s"), Field(gt=0)] = 40.0
-    harmonics: list[int] = Field(default_factory=lambda: [1, 2, 3])
+    harmonics: list[int] = Field(default_factory=lambda: [1, 2, 3], min_length=1)
     unbalance_me: Annotated[float, Unit("kg m"), Field(ge=0)] = 6e-4
     crack_force: Annotated[float, Unit("N"), Field(ge=0)] = 0.0
     weights: MuWeights = Field(default_factory=MuWeights)

@@ -366,6 +366,7 @@ MAX_ERROR_LINES = 12
 def format_validation_error(exc: ValidationError, root: type) -> str:
     """Turn a pydantic ``ValidationError`` into rotorlab's what/expected/got/fix lines."""
     lines = []
+    listed: set[str] = set()  # tables whose allowed keys were listed already
     errors = exc.errors()
     resolved = [_resolve(root, tuple(e["loc"])) if e["loc"] else ((), root) for e in errors]
     # a misspelt key (or table) also makes the right one "missing": report the typo once
@@ -394,7 +395,11 @@ def format_validation_error(exc: ValidationError, root: type) -> str:
             if close:
                 lines.append(f"Unknown {what} '{path}' in {owner}: did you mean '{close[0]}'? "
                              f"Fix: rename '{name}' to '{close[0]}'.")
+            elif owner in listed:  # the allowed keys once per table keep the message short
+                lines.append(f"Unknown {what} '{path}' in {owner} (allowed keys above). "
+                             f"Fix: remove or rename it.")
             else:
+                listed.add(owner)
                 lines.append(f"Unknown {what} '{path}' in {owner}: allowed keys: "
                              f"{', '.join(allowed) or '(none)'}. Fix: remove or rename it.")
         elif kind in ("literal_error", "enum"):
