@@ -253,3 +253,15 @@ def jsonable(obj: Any) -> Any:
     if isinstance(obj, complex):
         return {"re": obj.real, "im": obj.imag}
     return obj
+
+
+def write_versioned_json(path, payload: dict) -> Path:
+    """Write ``payload`` as JSON with this rotorlab's version first (read back with
+    :func:`check_saved_version`); returns the path."""
+    import json
+
+    from rotorlab import __version__
+
+    path = Path(path)
+    path.write_text(json.dumps({"rotorlab_version": __version__, **payload}, indent=1))
+    return path

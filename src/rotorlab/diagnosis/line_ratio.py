@@ -382,12 +382,9 @@ class LineRatioDetector:
 
     def save(self, path, **extra) -> Path:
         """Write the detector (and ``extra`` metadata) as JSON."""
-        path = Path(path)
-        from rotorlab import __version__
+        from rotorlab.core.result import write_versioned_json
 
-        path.write_text(json.dumps({"rotorlab_version": __version__, **self.to_dict(), **extra},
-                                   indent=1))
-        return path
+        return write_versioned_json(path, {**self.to_dict(), **extra})
 
     @classmethod
     def from_dict(cls, d: dict) -> LineRatioDetector:
